@@ -1,0 +1,207 @@
+//! The command line: `eyeglare [config|simulate|demo]`. Bare `eyeglare` runs the demo.
+//!
+//! Every error is printed as one line `eyeglare: error: …` naming the file, key, value and what is allowed;
+//! input and usage errors exit with code 2, runtime failures (disk, permissions) with 1.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::config::Config;
+use crate::error::{ConfigError, Error};
+use crate::io::{prepare_output_dir, write_atomic};
+use crate::plot::state_plot_png;
+use crate::resources::FrameState;
+use crate::schedule::Simulation;
+use crate::state::to_csv;
+
+/// Most frames one run may ask for.
+pub const MAX_FRAMES: u64 = 1_000_000;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "eyeglare",
+    version,
+    about = "A dynamic human eye and the glare it sees"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print the complete default config as commented TOML (every key, unit, range, default).
+    Config,
+    /// Run the eye's dynamics only and write state.csv, state.png and run.json.
+    Simulate(SimulateArgs),
+    /// The main job on embedded defaults (today: 2 s of dynamics at 24 fps into out/demo, overwritten).
+    Demo(DemoArgs),
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// Config file (TOML); see `eyeglare config`.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Frames to simulate, 1..=1000000 [default: 2 s at the frame rate].
+    #[arg(long, value_name = "N")]
+    frames: Option<u64>,
+    /// Frames per second, 1..=1000 (overrides run.fps; fixed dt = 1/fps).
+    #[arg(long, value_name = "HZ")]
+    fps: Option<f64>,
+    /// Seed of all random streams, 0..=2^63-1 (overrides run.seed).
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct SimulateArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Output folder (created; must be empty unless --force).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Overwrite files in a non-empty output folder.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args, Debug)]
+struct DemoArgs {
+    /// Output folder [default: out/demo].
+    #[arg(long, value_name = "DIR", default_value = "out/demo")]
+    out: PathBuf,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("eyeglare: error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Some(Command::Config) => {
+            print!("{}", Config::default_toml());
+            Ok(())
+        }
+        Some(Command::Simulate(args)) => {
+            let (config, frames) = resolve(&args.run)?;
+            simulate(&config, frames, &args.out, args.force, args.run.quiet)
+        }
+        Some(Command::Demo(args)) => demo(&args.out, args.quiet),
+        None => demo(Path::new("out/demo"), false),
+    }
+}
+
+/// Loads the config and applies command-line overrides, validating the result.
+fn resolve(args: &RunArgs) -> Result<(Config, u64), Error> {
+    let mut config = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    let cli_error = |flag: &str, e: ConfigError| Error::Config {
+        file: flag.to_string(),
+        source: e,
+    };
+    if let Some(fps) = args.fps {
+        config.run.fps = fps;
+        config.validate().map_err(|e| cli_error("--fps", e))?;
+    }
+    if let Some(seed) = args.seed {
+        config.run.seed = seed;
+        config.validate().map_err(|e| cli_error("--seed", e))?;
+    }
+    let frames = args.frames.unwrap_or((2.0 * config.run.fps).round() as u64);
+    if !(1..=MAX_FRAMES).contains(&frames) {
+        return Err(cli_error(
+            "--frames",
+            ConfigError {
+                key: "frames".into(),
+                value: frames.to_string(),
+                allowed: format!("1..={MAX_FRAMES}"),
+            },
+        ));
+    }
+    Ok((config, frames))
+}
+
+/// Runs `frames` frames of dynamics and returns every frame's state.
+pub fn simulate_states(config: &Config, frames: u64) -> Vec<FrameState> {
+    let mut sim = Simulation::new(config);
+    (0..frames).map(|_| sim.step().clone()).collect()
+}
+
+/// The `run.json` record: version, command, seed, frames and the resolved config.
+pub fn run_json(command: &str, config: &Config, frames: u64) -> String {
+    let record = serde_json::json!({
+        "eyeglare_version": env!("CARGO_PKG_VERSION"),
+        "command": command,
+        "seed": config.run.seed,
+        "frames": frames,
+        "fps": config.run.fps,
+        "config": config,
+    });
+    serde_json::to_string_pretty(&record).expect("the config serialises to JSON") + "\n"
+}
+
+fn simulate(
+    config: &Config,
+    frames: u64,
+    out: &Path,
+    force: bool,
+    quiet: bool,
+) -> Result<(), Error> {
+    prepare_output_dir(out, force)?;
+    let states = simulate_states(config, frames);
+    let csv_path = out.join("state.csv");
+    write_atomic(&csv_path, to_csv(&states).as_bytes())?;
+    let png_path = out.join("state.png");
+    write_atomic(&png_path, &state_plot_png(&states, &png_path)?)?;
+    let json_path = out.join("run.json");
+    write_atomic(&json_path, run_json("simulate", config, frames).as_bytes())?;
+    if !quiet {
+        let last = states.last().expect("frames >= 1");
+        println!(
+            "simulated {frames} frames ({:.2} s at {} fps, seed {}): final pupil {:.3} mm",
+            last.time_s, config.run.fps, config.run.seed, last.pupil_mm
+        );
+        for path in [&csv_path, &png_path, &json_path] {
+            println!("  {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
+    let config = Config::default();
+    let frames = (2.0 * config.run.fps).round() as u64;
+    if !quiet {
+        println!(
+            "eyeglare demo: the default eye, {frames} frames at {} fps",
+            config.run.fps
+        );
+    }
+    // The demo is reproducible, so it replaces its own earlier output.
+    simulate(&config, frames, out, true, quiet)
+}

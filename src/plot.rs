@@ -1,0 +1,134 @@
+//! `state.png`: pupil diameter, lid edges and defocus over time, in three panels with labelled axes.
+//! Text uses the embedded DejaVu Sans (see `assets/DejaVuSans-LICENSE.txt`), so no system fonts are needed.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use crate::error::Error;
+use crate::resources::FrameState;
+
+const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Plot width and height in pixels.
+pub const PLOT_SIZE: (u32, u32) = (1200, 960);
+
+/// Renders the state plot to PNG bytes.
+pub fn state_plot_png(states: &[FrameState], path: &Path) -> Result<Vec<u8>, Error> {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let encode = |e: &dyn std::fmt::Display| Error::Encode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let (w, h) = PLOT_SIZE;
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| encode(&e))?;
+        let panels = root.split_evenly((3, 1));
+        let t_end = states.last().map_or(1.0, |s| s.time_s).max(1e-3);
+        let series: [(&str, &str, Vec<(&str, RGBColor, Vec<(f64, f64)>)>); 3] = [
+            (
+                "Pupil",
+                "diameter (mm)",
+                vec![
+                    (
+                        "pupil",
+                        BLUE,
+                        states.iter().map(|s| (s.time_s, s.pupil_mm)).collect(),
+                    ),
+                    (
+                        "mean",
+                        RGBColor(120, 120, 120),
+                        states.iter().map(|s| (s.time_s, s.pupil_mean_mm)).collect(),
+                    ),
+                ],
+            ),
+            (
+                "Eyelids",
+                "edge height (mm)",
+                vec![
+                    (
+                        "upper lid",
+                        RED,
+                        states.iter().map(|s| (s.time_s, s.upper_lid_mm)).collect(),
+                    ),
+                    (
+                        "lower lid",
+                        RGBColor(0, 140, 0),
+                        states.iter().map(|s| (s.time_s, s.lower_lid_mm)).collect(),
+                    ),
+                ],
+            ),
+            (
+                "Defocus",
+                "defocus (D)",
+                vec![(
+                    "refractive error + accommodation",
+                    MAGENTA,
+                    states.iter().map(|s| (s.time_s, s.defocus_d)).collect(),
+                )],
+            ),
+        ];
+        for (panel, (title, y_label, lines)) in panels.iter().zip(series.iter()) {
+            let finite = lines
+                .iter()
+                .flat_map(|l| l.2.iter().map(|p| p.1))
+                .filter(|v| v.is_finite());
+            let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+            let pad = ((hi - lo) * 0.1).max(1e-3);
+            let mut chart = ChartBuilder::on(panel)
+                .caption(*title, ("sans-serif", 24))
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(72)
+                .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
+                .map_err(|e| encode(&e))?;
+            chart
+                .configure_mesh()
+                .x_desc("time (s)")
+                .y_desc(*y_label)
+                .label_style(("sans-serif", 16))
+                .axis_desc_style(("sans-serif", 18))
+                .draw()
+                .map_err(|e| encode(&e))?;
+            for (name, colour, points) in lines {
+                let colour = *colour;
+                chart
+                    .draw_series(LineSeries::new(
+                        points.iter().copied().filter(|p| p.1.is_finite()),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(|e| encode(&e))?
+                    .label(*name)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 16))
+                .draw()
+                .map_err(|e| encode(&e))?;
+        }
+        root.present().map_err(|e| encode(&e))?;
+    }
+    let image = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| encode(&"plot buffer size"))?;
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| encode(&e))?;
+    Ok(bytes)
+}

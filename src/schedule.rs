@@ -1,0 +1,109 @@
+//! The frame pipeline: one [`Stage`] set per step, ordered once in [`build_schedule`], and the
+//! [`Simulation`] loop (`World` + `Schedule` + a loop; no `App`).
+//!
+//! Stages run in the order Dynamics → Aperture → Psf → Camera → Composite → Export. The dynamics are cheap
+//! and deterministic, so a run that starts at frame k fast-forwards through frames 0..k (dynamics only) and
+//! reaches exactly the state an uninterrupted run has at k.
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::ScheduleLabel;
+
+use crate::config::Config;
+use crate::eye::spawn_eye;
+use crate::resources::FrameState;
+use crate::systems::*;
+
+/// The stages of a frame, in order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Pupil, lids, lashes, lens springs and particles, vitreous.
+    Dynamics,
+    /// Rasterise every part into the pupil-plane aperture.
+    Aperture,
+    /// FFT of the aperture into the eye's PSF (mono, then spectral RGB).
+    Psf,
+    /// Ray-cast the scene in HDR.
+    Camera,
+    /// Convolve the frame with its PSF, tone map.
+    Composite,
+    /// Record and write the frame's outputs.
+    Export,
+}
+
+/// The label of the per-frame schedule.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Frame;
+
+/// Builds the per-frame schedule: the stage order and the dynamics systems, single-threaded (heavy maths
+/// parallelises inside systems; the ECS executor's threads cost more than they gain for these systems).
+pub fn build_schedule() -> Schedule {
+    let mut schedule = Schedule::new(Frame);
+    schedule.set_executor(bevy_ecs::schedule::SingleThreadedExecutor::new());
+    schedule.configure_sets(
+        (
+            Stage::Dynamics,
+            Stage::Aperture,
+            Stage::Psf,
+            Stage::Camera,
+            Stage::Composite,
+            Stage::Export,
+        )
+            .chain(),
+    );
+    schedule.add_systems(
+        (
+            tick_clock,
+            follow_luminance,
+            step_pupil,
+            move_eyelids,
+            attach_eyelashes,
+            step_lens_springs,
+            move_lens_particles,
+            drift_vitreous,
+        )
+            .chain()
+            .in_set(Stage::Dynamics),
+    );
+    schedule.add_systems(record_state.in_set(Stage::Export));
+    schedule
+}
+
+/// A running eye: its world and its per-frame schedule.
+pub struct Simulation {
+    /// The ECS world holding the eye's entities and resources.
+    pub world: World,
+    /// The per-frame schedule.
+    pub schedule: Schedule,
+}
+
+impl Simulation {
+    /// A new eye at frame 0 (not yet run) from a validated config.
+    pub fn new(config: &Config) -> Self {
+        let mut world = World::new();
+        spawn_eye(&mut world, config);
+        Self {
+            world,
+            schedule: build_schedule(),
+        }
+    }
+
+    /// Runs one frame (the first call produces frame 0) and returns its state.
+    pub fn step(&mut self) -> &FrameState {
+        self.schedule.run(&mut self.world);
+        self.world.resource::<FrameState>()
+    }
+
+    /// Runs frames until the current frame is `frame` (no-op when already there or past it).
+    pub fn fast_forward_to(&mut self, frame: u64) {
+        while !self.world.resource::<crate::resources::SimClock>().started
+            || self.world.resource::<crate::resources::SimClock>().frame < frame
+        {
+            self.step();
+        }
+    }
+
+    /// The state of the last frame run.
+    pub fn state(&self) -> &FrameState {
+        self.world.resource::<FrameState>()
+    }
+}
