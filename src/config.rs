@@ -813,7 +813,10 @@ impl Config {
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, Error> {
         let config: Config = toml::from_str(text).map_err(|e| {
             let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-            let message = e.message().replace('\n', " ");
+            let message = match e.span().and_then(|s| key_at(text, s.start)) {
+                Some(key) => format!("{key}: {}", e.message().replace('\n', " ")),
+                None => e.message().replace('\n', " "),
+            };
             Error::ConfigSyntax {
                 file: origin.to_string(),
                 line,
@@ -1012,6 +1015,36 @@ fn check_value(spec: &KeySpec, v: &toml::Value) -> Result<(), ConfigError> {
         }
         _ => Ok(()),
     }
+}
+
+/// The dotted key whose line holds byte `offset`: `table.key` for a `key = value` line below a `[table]`
+/// header, or `table` for the header line itself.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    let header = |l: &str| {
+        l.strip_prefix('[')
+            .and_then(|l| l.split(']').next())
+            .map(|h| h.trim_matches('[').trim().to_string())
+    };
+    if line.starts_with('[') {
+        return header(line);
+    }
+    let key = line.split('=').next()?.trim();
+    if key.is_empty() || line == key {
+        return None;
+    }
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .and_then(header);
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
+    })
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {

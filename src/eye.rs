@@ -93,7 +93,8 @@ pub fn pupil_bundle(config: &Config) -> (Pupil, PupilParams) {
     )
 }
 
-fn spawn_lids(world: &mut World, config: &Config, rng: &mut EyeRng) {
+/// Spawns the two lids and inserts their schedule and parameters (first blink and squint from `rng`).
+pub fn spawn_lids(world: &mut World, config: &Config, rng: &mut EyeRng) {
     let lids = &config.lids;
     for (side, edge_mm) in [
         (LidSide::Upper, lids.open_upper_mm),

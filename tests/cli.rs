@@ -1,0 +1,323 @@
+//! The command line end to end: determinism, seeking, outputs, and bad input (exit code 2, one line that
+//! names the file, key, value and allowed range, no output written).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use eyeglare::config::Config;
+use eyeglare::resources::FrameState;
+use eyeglare::schedule::Simulation;
+
+fn eyeglare(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .args(args)
+        .output()
+        .expect("runs the binary")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("eyeglare-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn simulate(out: &Path, seed: &str) -> Vec<u8> {
+    let o = eyeglare(&[
+        "simulate",
+        "--frames",
+        "240",
+        "--fps",
+        "24",
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read(out.join("state.csv")).unwrap()
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let (a, b, c) = (temp_dir("a"), temp_dir("b"), temp_dir("c"));
+    let (sa, sb, sc) = (simulate(&a, "7"), simulate(&b, "7"), simulate(&c, "8"));
+    assert_eq!(sa, sb, "same seed, same state.csv bytes");
+    assert_ne!(sa, sc, "another seed, another state");
+    assert_eq!(
+        std::fs::read(a.join("state.png")).unwrap(),
+        std::fs::read(b.join("state.png")).unwrap()
+    );
+    let text = String::from_utf8(sa).unwrap();
+    assert_eq!(text.lines().count(), 241, "header + 240 rows");
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["seed"], 7);
+    assert_eq!(run["config"]["pupil"]["hippus"], true);
+    let png = std::fs::read(a.join("state.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn seeking_gives_the_state_of_an_uninterrupted_run() {
+    let config = Config::default();
+    let mut full = Simulation::new(&config);
+    let states: Vec<FrameState> = (0..300).map(|_| full.step().clone()).collect();
+    for k in [0u64, 1, 57, 299] {
+        let mut seeked = Simulation::new(&config);
+        seeked.fast_forward_to(k);
+        assert_eq!(seeked.state(), &states[k as usize], "frame {k}");
+    }
+}
+
+#[test]
+fn one_part_count_does_not_move_another_part() {
+    use eyeglare::components::LensParticle;
+    let lens_positions = |config: &Config| {
+        let mut sim = Simulation::new(config);
+        sim.step();
+        sim.world
+            .query::<&LensParticle>()
+            .iter(&sim.world)
+            .map(|p| p.centre_mm)
+            .collect::<Vec<_>>()
+    };
+    let base = Config::default();
+    let mut more_lashes = Config::default();
+    more_lashes.lashes.upper = 90;
+    more_lashes.cornea.particles = 17;
+    assert_eq!(lens_positions(&base), lens_positions(&more_lashes));
+}
+
+#[test]
+fn config_prints_every_key_and_parses_back() {
+    let o = eyeglare(&["config"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    for key in [
+        "hippus_amplitude_mm",
+        "blink_rate_per_min",
+        "saccade_rate_hz",
+        "# diameter_mm = 4.0",
+        "[retina]",
+    ] {
+        assert!(text.contains(key), "missing {key}");
+    }
+    assert_eq!(
+        Config::from_toml_str(&text, "printed").unwrap(),
+        Config::default()
+    );
+}
+
+#[test]
+fn demo_runs_with_no_arguments_in_its_folder() {
+    let dir = temp_dir("demo");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("out/demo/state.csv").exists());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("out/demo/state.png"));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// (config text or None, extra args, expected message fragments)
+const BAD: &[(Option<&str>, &[&str], &[&str])] = &[
+    (
+        Some("[pupil]\ndiameter_mm = 12.0\n"),
+        &[],
+        &["pupil.diameter_mm = 12.0", "allowed 1.5..=9"],
+    ),
+    (
+        Some("[pupil]\ndiameter_mm = nan\n"),
+        &[],
+        &["pupil.diameter_mm = nan", "1.5..=9"],
+    ),
+    (
+        Some("[pupil]\ndiameter_mm = -inf\n"),
+        &[],
+        &["pupil.diameter_mm = -inf"],
+    ),
+    (
+        Some("[pupil]\ndiameter_mm = \"big\"\n"),
+        &[],
+        &[":2:", "invalid type"],
+    ),
+    (
+        Some("[pupil]\ncolour = 3\n"),
+        &[],
+        &[":2:", "unknown field `colour`"],
+    ),
+    (
+        Some("[nonsense]\nx = 1\n"),
+        &[],
+        &[":1:", "unknown field `nonsense`"],
+    ),
+    (Some("[run]\nfps = 0\n"), &[], &["run.fps = 0", "1..=1000"]),
+    (Some("[run]\nfps = -24.0\n"), &[], &["run.fps = -24.0"]),
+    (Some("[lens]\nparticles = -5\n"), &[], &["lens.particles"]),
+    (
+        Some("[lens]\nparticles = 99999999999\n"),
+        &[],
+        &["lens.particles"],
+    ),
+    (
+        Some("[lens]\nhf_band_hz = [2.5, 1.3]\n"),
+        &[],
+        &["lens.hf_band_hz", "min <= max"],
+    ),
+    (
+        Some("[lens]\nhf_band_hz = [0.3, 1.0]\n"),
+        &[],
+        &["lens.hf_band_hz", "above lens.lf_cutoff_hz"],
+    ),
+    (
+        Some("[lens]\ngrid = 2\n"),
+        &[],
+        &["lens.grid = 2", "3..=129"],
+    ),
+    (
+        Some("[lids]\nblink_duration_s = [0.3, 9.0]\n"),
+        &[],
+        &["lids.blink_duration_s", "0.05..=2"],
+    ),
+    (
+        Some("[lids]\nopen_lower_mm = 6.0\n"),
+        &[],
+        &["lids.open_lower_mm = 6", "below lids.open_upper_mm"],
+    ),
+    (
+        Some("[vitreous]\ndamping_ratio = 0.5\n"),
+        &[],
+        &["vitreous.damping_ratio = 0.5", "1..=20"],
+    ),
+    (
+        Some("[adaptation]\nluminance_cd_m2 = 0.0\n"),
+        &[],
+        &["adaptation.luminance_cd_m2 = 0.0"],
+    ),
+    (
+        Some(
+            "[adaptation]\nsteps = [{ time_s = 2.0, luminance_cd_m2 = 5.0 }, { time_s = 1.0, luminance_cd_m2 = 5.0 }]\n",
+        ),
+        &[],
+        &["adaptation.steps[1].time_s = 1", "time order"],
+    ),
+    (
+        Some("[pupil]\nmodel = \"round\"\n"),
+        &[],
+        &[":2:", "unknown variant `round`"],
+    ),
+    (Some("this is not toml"), &[], &[":1:"]),
+    (None, &["--fps", "0"], &["--fps", "run.fps = 0"]),
+    (None, &["--fps", "NaN"], &["--fps", "run.fps = nan"]),
+    (
+        None,
+        &["--frames", "0"],
+        &["--frames", "frames = 0", "1..=1000000"],
+    ),
+    (None, &["--frames", "2000000"], &["--frames", "2000000"]),
+    (
+        None,
+        &["--config", "/nonexistent/eyeglare.toml"],
+        &["/nonexistent/eyeglare.toml", "cannot read"],
+    ),
+    (
+        None,
+        &["--frames", "ten"],
+        &["invalid value 'ten'", "--frames"],
+    ),
+    (
+        None,
+        &["--colour", "red"],
+        &["unexpected argument '--colour'"],
+    ),
+];
+
+#[test]
+fn bad_input_exits_2_with_a_one_line_message_and_writes_nothing() {
+    let dir = temp_dir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (text, extra, fragments)) in BAD.iter().enumerate() {
+        let config_path = dir.join(format!("bad{i}.toml"));
+        let out = dir.join(format!("out{i}"));
+        let mut args: Vec<String> =
+            vec!["simulate".into(), "--out".into(), out.display().to_string()];
+        if !extra.contains(&"--frames") {
+            args.extend(["--frames".into(), "5".into()]);
+        }
+        if let Some(text) = text {
+            std::fs::write(&config_path, text).unwrap();
+            args.extend(["--config".into(), config_path.display().to_string()]);
+        }
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = eyeglare(&argv);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "case {i} ({text:?} {extra:?}): {stderr}"
+        );
+        assert_eq!(
+            stderr.trim_end().lines().count(),
+            1,
+            "case {i}: one line, got {stderr}"
+        );
+        for fragment in *fragments {
+            assert!(
+                stderr.contains(fragment),
+                "case {i}: {fragment:?} not in {stderr}"
+            );
+        }
+        if text.is_some() {
+            assert!(
+                stderr.contains(&config_path.display().to_string()),
+                "case {i}: file not named: {stderr}"
+            );
+        }
+        assert!(!out.exists(), "case {i}: output folder created");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn refuses_a_non_empty_output_folder_without_force() {
+    let dir = temp_dir("nonempty");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("keep.txt"), "mine").unwrap();
+    let o = eyeglare(&["simulate", "--frames", "3", "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not empty"));
+    assert!(!dir.join("state.csv").exists());
+    let o = eyeglare(&[
+        "simulate",
+        "--frames",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    assert!(dir.join("state.csv").exists() && dir.join("keep.txt").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn readme_documents_every_config_key() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    for spec in eyeglare::config::KEYS {
+        assert!(
+            readme.contains(&format!("`{}`", spec.key)),
+            "README lacks {}",
+            spec.key
+        );
+    }
+}
