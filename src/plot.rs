@@ -12,6 +12,9 @@ use crate::resources::FrameState;
 const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
+/// One panel: title, y-axis label, and its lines (name, colour, points (time s, value)).
+type Panel<'a> = (&'a str, &'a str, Vec<(&'a str, RGBColor, Vec<(f64, f64)>)>);
+
 /// Plot width and height in pixels.
 pub const PLOT_SIZE: (u32, u32) = (1200, 960);
 
@@ -31,7 +34,7 @@ pub fn state_plot_png(states: &[FrameState], path: &Path) -> Result<Vec<u8>, Err
         root.fill(&WHITE).map_err(|e| encode(&e))?;
         let panels = root.split_evenly((3, 1));
         let t_end = states.last().map_or(1.0, |s| s.time_s).max(1e-3);
-        let series: [(&str, &str, Vec<(&str, RGBColor, Vec<(f64, f64)>)>); 3] = [
+        let series: [Panel; 3] = [
             (
                 "Pupil",
                 "diameter (mm)",
