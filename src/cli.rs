@@ -35,7 +35,11 @@ enum Command {
     Config,
     /// Run the eye's dynamics only and write state.csv, state.png and run.json.
     Simulate(SimulateArgs),
-    /// The main job on embedded defaults (today: 2 s of dynamics at 24 fps into out/demo, overwritten).
+    /// A time series of the eye's PSFs: psf_NNNN.exr (+ .png previews), state.csv, run.json.
+    Psf(PsfArgs),
+    /// Print each part's share of the light scattered out of the diffraction core.
+    ScatterBudget(BudgetArgs),
+    /// The main job on embedded defaults (today: 2 s of the default eye's PSFs at 24 fps into out/demo).
     Demo(DemoArgs),
 }
 
@@ -68,6 +72,37 @@ struct SimulateArgs {
     /// Overwrite files in a non-empty output folder.
     #[arg(long)]
     force: bool,
+}
+
+#[derive(Args, Debug)]
+struct PsfArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Aperture samples per side, 2^a·3^b in 64..=4096 (overrides aperture.grid).
+    #[arg(long, value_name = "N")]
+    grid: Option<u32>,
+    /// Aperture image, PNG or EXR, grey = amplitude transmission (overrides aperture.image).
+    #[arg(long, value_name = "FILE")]
+    aperture: Option<PathBuf>,
+    /// Write only the monochromatic PSF at optics.reference_nm (EXR channel Y).
+    #[arg(long)]
+    mono: bool,
+    /// Also write each frame's aperture transmission as aperture_NNNN.png (16-bit grey).
+    #[arg(long)]
+    save_aperture: bool,
+    /// Output folder (created; must be empty unless --force).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Overwrite files in a non-empty output folder.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args, Debug)]
+struct BudgetArgs {
+    /// Config file (TOML); see `eyeglare config`.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -118,6 +153,47 @@ fn run(cli: Cli) -> Result<(), Error> {
         Some(Command::Simulate(args)) => {
             let (config, frames) = resolve(&args.run)?;
             simulate(&config, frames, &args.out, args.force, args.run.quiet)
+        }
+        Some(Command::Psf(args)) => {
+            let (mut config, frames) = resolve(&args.run)?;
+            let cli_error = |flag: &str, e: ConfigError| Error::Config {
+                file: flag.to_string(),
+                source: e,
+            };
+            if let Some(grid) = args.grid {
+                config.aperture.grid = grid;
+                config.validate().map_err(|e| cli_error("--grid", e))?;
+            }
+            if let Some(path) = &args.aperture {
+                config.aperture.image = Some(path.display().to_string());
+            }
+            let options = PsfOptions {
+                mono: args.mono,
+                save_aperture: args.save_aperture,
+                quiet: args.run.quiet,
+            };
+            psf_series(&config, frames, &args.out, args.force, options)
+        }
+        Some(Command::ScatterBudget(args)) => {
+            let config = match &args.config {
+                Some(path) => Config::load(path)?,
+                None => Config::default(),
+            };
+            let (rows, core_px) = crate::scatter::scatter_budget(&config)?;
+            println!(
+                "scatter budget at {} x {} samples over {} mm, core radius {core_px:.2} samples (3 x 1.22 lambda/D)",
+                config.aperture.grid, config.aperture.grid, config.aperture.width_mm
+            );
+            println!("{:<10} {:>14} {:>8}", "part", "scattered", "share");
+            for r in rows {
+                println!(
+                    "{:<10} {:>14.6e} {:>7.1} %",
+                    r.part,
+                    r.scattered,
+                    100.0 * r.share
+                );
+            }
+            Ok(())
         }
         Some(Command::Demo(args)) => demo(&args.out, args.quiet),
         None => demo(Path::new("out/demo"), false),
@@ -203,15 +279,129 @@ fn simulate(
     Ok(())
 }
 
+/// Options of a PSF time series.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PsfOptions {
+    /// Only the mono PSF (EXR channel Y).
+    pub mono: bool,
+    /// Also write aperture PNGs.
+    pub save_aperture: bool,
+    /// Print nothing but errors.
+    pub quiet: bool,
+}
+
+/// Writes `frames` PSFs of the eye into `out`: psf_NNNN.exr and .png, state.csv, state.png, run.json.
+pub fn psf_series(
+    config: &Config,
+    frames: u64,
+    out: &Path,
+    force: bool,
+    options: PsfOptions,
+) -> Result<(), Error> {
+    use crate::image_io::{PsfHeader, log_preview, png_grey16, png_rgb8, psf_exr_bytes};
+    use crate::psf::{Psf, insert_optics};
+    let mut sim = Simulation::new(config);
+    insert_optics(&mut sim.world, config, options.mono)?;
+    prepare_output_dir(out, force)?;
+    let mut states = Vec::with_capacity(frames as usize);
+    let mut degrees_per_pixel = 0.0;
+    for frame in 0..frames {
+        let state = sim.step().clone();
+        let psf = sim.world.resource::<Psf>();
+        let n = psf.n;
+        degrees_per_pixel = psf.degrees_per_pixel;
+        let header = PsfHeader {
+            degrees_per_pixel: psf.degrees_per_pixel,
+            wavelength_nm: psf.reference_nm,
+            frame,
+            time_s: state.time_s,
+            pupil_diameter_mm: state.pupil_mm,
+            seed: config.run.seed,
+        };
+        let exr_path = out.join(format!("psf_{frame:04}.exr"));
+        let png_path = out.join(format!("psf_{frame:04}.png"));
+        let (exr, preview) = if options.mono {
+            let m = psf.mono.as_slice();
+            (
+                psf_exr_bytes(n, &[("Y", m)], &header, &exr_path)?,
+                log_preview(n, [m, m, m], 6.0),
+            )
+        } else {
+            let [r, g, b] = &psf.rgb;
+            (
+                psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, &exr_path)?,
+                log_preview(n, [r, g, b], 6.0),
+            )
+        };
+        write_atomic(&exr_path, &exr)?;
+        write_atomic(
+            &png_path,
+            &png_rgb8(n as u32, n as u32, preview, &png_path)?,
+        )?;
+        if options.save_aperture {
+            let path = out.join(format!("aperture_{frame:04}.png"));
+            let grid = sim.world.resource::<crate::aperture::ApertureGrid>();
+            write_atomic(&path, &png_grey16(n, &grid.transmission, &path)?)?;
+        }
+        states.push(state);
+    }
+    let csv_path = out.join("state.csv");
+    write_atomic(&csv_path, to_csv(&states).as_bytes())?;
+    let png_path = out.join("state.png");
+    write_atomic(&png_path, &state_plot_png(&states, &png_path)?)?;
+    let json_path = out.join("run.json");
+    let mut record: serde_json::Value =
+        serde_json::from_str(&run_json("psf", config, frames)).expect("run.json is JSON");
+    record["degrees_per_pixel"] = serde_json::json!(degrees_per_pixel);
+    record["mono"] = serde_json::json!(options.mono);
+    write_atomic(
+        &json_path,
+        (serde_json::to_string_pretty(&record).expect("JSON") + "\n").as_bytes(),
+    )?;
+    for message in &sim.world.resource::<crate::resources::Warnings>().messages {
+        eprintln!("eyeglare: warning: {message}");
+    }
+    if !options.quiet {
+        let last = states.last().expect("frames >= 1");
+        println!(
+            "{frames} PSFs ({:.2} s at {} fps, seed {}), {} x {} samples, {:.6} degrees per pixel",
+            last.time_s,
+            config.run.fps,
+            config.run.seed,
+            config.aperture.grid,
+            config.aperture.grid,
+            degrees_per_pixel
+        );
+        println!(
+            "  {}/psf_0000.exr .. psf_{:04}.exr (+ .png previews)",
+            out.display(),
+            frames - 1
+        );
+        for path in [&csv_path, &png_path, &json_path] {
+            println!("  {}", path.display());
+        }
+    }
+    Ok(())
+}
+
 fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
     let config = Config::default();
     let frames = (2.0 * config.run.fps).round() as u64;
     if !quiet {
         println!(
-            "eyeglare demo: the default eye, {frames} frames at {} fps",
+            "eyeglare demo: the default eye's PSFs, {frames} frames at {} fps",
             config.run.fps
         );
     }
     // The demo is reproducible, so it replaces its own earlier output.
-    simulate(&config, frames, out, true, quiet)
+    psf_series(
+        &config,
+        frames,
+        out,
+        true,
+        PsfOptions {
+            quiet,
+            ..Default::default()
+        },
+    )
 }

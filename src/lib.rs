@@ -21,17 +21,25 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod aperture;
+pub mod chromatic;
 pub mod cli;
 pub mod components;
 pub mod config;
+pub mod czt;
 pub mod error;
 pub mod eye;
+pub mod fft2;
+pub mod image_io;
 pub mod io;
 pub mod noise;
 pub mod params;
 pub mod plot;
+pub mod psf;
 pub mod resources;
+pub mod scatter;
 pub mod schedule;
+pub mod spectrum;
 pub mod state;
 #[path = "../systems/mod.rs"]
 pub mod systems;

@@ -190,3 +190,12 @@ pub struct FrameState {
     /// Vitreous angles (tilt x, tilt y, roll) in degrees.
     pub vitreous_deg: [f64; 3],
 }
+
+/// Warnings raised while running, printed once by the command line (e.g. phase aliasing).
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct Warnings {
+    /// One-line messages, in order.
+    pub messages: Vec<String>,
+    /// Whether the defocus phase-aliasing warning has been raised.
+    pub phase_aliasing: bool,
+}

@@ -55,7 +55,7 @@ pub fn build_schedule() -> Schedule {
             tick_clock,
             follow_luminance,
             step_pupil,
-            move_eyelids,
+            move_eyelids.run_if(resource_exists::<crate::params::LidParams>),
             attach_eyelashes,
             step_lens_springs,
             move_lens_particles,
@@ -63,6 +63,19 @@ pub fn build_schedule() -> Schedule {
         )
             .chain()
             .in_set(Stage::Dynamics),
+    );
+    // The optics run only when their resources were inserted (`psf::insert_optics`).
+    schedule.add_systems(
+        (draw_static_parts, rasterise_aperture)
+            .chain()
+            .in_set(Stage::Aperture)
+            .run_if(resource_exists::<crate::psf::Optics>),
+    );
+    schedule.add_systems(
+        (compute_psf, integrate_spectrum)
+            .chain()
+            .in_set(Stage::Psf)
+            .run_if(resource_exists::<crate::psf::Optics>),
     );
     schedule.add_systems(record_state.in_set(Stage::Export));
     schedule

@@ -121,8 +121,7 @@ fn energy_stays_bounded_over_1e5_steps() {
         schedule.run(&mut world);
         if step % 100 == 0 {
             let grid = world.get::<LensGrid>(entity).unwrap();
-            let e =
-                grid.kinetic_energy() + potential_energy(grid, world.get(entity).unwrap(), 0.0);
+            let e = grid.kinetic_energy() + potential_energy(grid, world.get(entity).unwrap(), 0.0);
             assert!(e.is_finite(), "energy not finite at step {step}");
             max_energy = max_energy.max(e);
         }

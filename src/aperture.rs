@@ -1,0 +1,355 @@
+//! The pupil-plane aperture: an N × N grid of complex amplitude transmission P(x, y) over a physical width
+//! L mm, and the anti-aliased coverage primitives that draw the eye's parts into it.
+//!
+//! Conventions (MODEL.md §2, §4):
+//! - Sample (row r, column c) sits at x = (c − N/2)·Δ, y = (N/2 − r)·Δ mm, Δ = L/N: the optical axis is on
+//!   the sample (N/2, N/2), x to the right, y up, row 0 at the top.
+//! - Values are amplitude transmittances t ∈ [0, 1] (the field multiplier); the transmitted power of a frame
+//!   is Σ t²·Δ² mm². Every part multiplies its transmission in: t = Π tᵢ.
+//! - Coverage is analytic and anti-aliased: a shape with signed inside distance s (in samples) covers
+//!   clamp(½ + s, 0, 1) of a sample. For a disc of radius R ≥ 1 sample this integrates to πR² + π/12
+//!   samples² (relative error 1/(12R²)). Discs smaller than a sample are splatted bilinearly with their exact
+//!   area, so tiny particles keep their absorbed power.
+//! - A particle of amplitude transmittance τ covering a fraction c of a sample multiplies it by 1 − (1 − τ)c.
+//! - Lens fibres have the opacity profile o·cos²(π d/w) across their width w (d = distance to the centre
+//!   line); below two samples the profile widens to 2Δ with its peak lowered by w/2Δ, conserving its
+//!   integral, so fibres narrower than a sample are neither lost nor aliased.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use rustfft::num_complex::Complex32;
+
+/// The size of the aperture grid: N samples per side over L mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridGeometry {
+    /// Samples per side N.
+    pub n: usize,
+    /// Physical width L in mm.
+    pub width_mm: f64,
+}
+
+impl GridGeometry {
+    /// Sample spacing Δ in mm.
+    pub fn spacing_mm(&self) -> f64 {
+        self.width_mm / self.n as f64
+    }
+
+    /// Pupil-plane position in mm of sample (row, column).
+    pub fn position_mm(&self, row: usize, col: usize) -> DVec2 {
+        let h = self.n as f64 / 2.0;
+        DVec2::new(
+            (col as f64 - h) * self.spacing_mm(),
+            (h - row as f64) * self.spacing_mm(),
+        )
+    }
+
+    /// Continuous sample coordinates (column, row) of a pupil-plane point in mm.
+    pub fn to_samples(&self, p_mm: DVec2) -> DVec2 {
+        let h = self.n as f64 / 2.0;
+        DVec2::new(
+            p_mm.x / self.spacing_mm() + h,
+            h - p_mm.y / self.spacing_mm(),
+        )
+    }
+
+    /// The rows and columns [r0, r1, c0, c1] of a disc of `radius_mm` about the axis, with a 2-sample margin.
+    pub fn disc_bbox(&self, radius_mm: f64) -> [usize; 4] {
+        let h = self.n as f64 / 2.0;
+        let reach = radius_mm / self.spacing_mm() + 2.0;
+        let lo = (h - reach).floor().max(0.0) as usize;
+        let hi = ((h + reach).ceil() + 1.0).min(self.n as f64) as usize;
+        [lo, hi, lo, hi]
+    }
+}
+
+/// The aperture grid and its per-frame contents (a resource, allocated once).
+#[derive(Resource, Clone, Debug)]
+pub struct ApertureGrid {
+    /// Size of the grid.
+    pub geometry: GridGeometry,
+    /// Amplitude transmission t per sample, row-major, 0..=1.
+    pub transmission: Vec<f32>,
+    /// Complex pupil field P = t·exp(iφ) per sample at the reference wavelength, row-major.
+    pub field: Vec<Complex32>,
+    /// Transmission of the static parts (lens fibres, cornea and retina particles, a user image).
+    pub static_map: Vec<f32>,
+    /// Whether `static_map` has been drawn.
+    pub static_ready: bool,
+    /// Transmitted power Σ t²·Δ² in mm² of the current frame.
+    pub transmitted_mm2: f64,
+    /// Pupil diameter drawn this frame, mm.
+    pub pupil_diameter_mm: f64,
+    /// Defocus used for this frame's phase, diopters.
+    pub defocus_d: f64,
+    /// Largest phase step between neighbouring samples inside the pupil this frame, radians.
+    pub max_phase_step_rad: f64,
+    /// Rows and columns written this frame: [r0, r1, c0, c1].
+    pub bbox: [usize; 4],
+}
+
+impl ApertureGrid {
+    /// An empty (opaque) grid of `n` samples per side over `width_mm`.
+    pub fn new(n: usize, width_mm: f64) -> Self {
+        Self {
+            geometry: GridGeometry { n, width_mm },
+            transmission: vec![0.0; n * n],
+            field: vec![Complex32::new(0.0, 0.0); n * n],
+            static_map: vec![1.0; n * n],
+            static_ready: false,
+            transmitted_mm2: 0.0,
+            pupil_diameter_mm: 0.0,
+            defocus_d: 0.0,
+            max_phase_step_rad: 0.0,
+            bbox: [0, 0, 0, 0],
+        }
+    }
+}
+
+/// Coverage of a sample by a shape whose signed inside distance at the sample centre is `s` samples.
+#[inline]
+pub fn coverage(s: f64) -> f64 {
+    (0.5 + s).clamp(0.0, 1.0)
+}
+
+/// An inclusive-exclusive index range [lo, hi) of samples within `reach` of `centre`, clipped to `clip`.
+#[inline]
+fn span(centre: f64, reach: f64, clip: (usize, usize)) -> (usize, usize) {
+    let lo = (centre - reach).floor().max(clip.0 as f64) as usize;
+    let hi = ((centre + reach).ceil() + 1.0)
+        .min(clip.1 as f64)
+        .max(lo as f64) as usize;
+    (lo, hi)
+}
+
+/// Multiplies a disc (centre, radius in mm, amplitude transmittance τ) into `t` within the rows and
+/// columns `bbox` = [r0, r1, c0, c1].
+pub fn multiply_disc(
+    grid: &GridGeometry,
+    t: &mut [f32],
+    bbox: [usize; 4],
+    centre_mm: DVec2,
+    radius_mm: f64,
+    tau: f64,
+) {
+    let n = grid.n;
+    let centre = grid.to_samples(centre_mm);
+    let radius = radius_mm / grid.spacing_mm();
+    let absorb = 1.0 - tau;
+    if radius < 1.0 {
+        // Sub-sample disc: splat its exact area bilinearly over the four nearest samples.
+        let area = std::f64::consts::PI * radius * radius;
+        let (fx, fy) = (centre.x.floor(), centre.y.floor());
+        let (ax, ay) = (centre.x - fx, centre.y - fy);
+        for (dr, wy) in [(0.0, 1.0 - ay), (1.0, ay)] {
+            for (dc, wx) in [(0.0, 1.0 - ax), (1.0, ax)] {
+                let (r, c) = (fy + dr, fx + dc);
+                if r >= bbox[0] as f64
+                    && r < bbox[1] as f64
+                    && c >= bbox[2] as f64
+                    && c < bbox[3] as f64
+                {
+                    let idx = r as usize * n + c as usize;
+                    t[idx] *= (1.0 - absorb * (area * wx * wy).min(1.0)) as f32;
+                }
+            }
+        }
+        return;
+    }
+    // The linear coverage ramp adds π/12 samples² to a disc's area; shrink the radius to cancel it.
+    let radius = (radius * radius - 1.0 / 12.0).sqrt();
+    let (r0, r1) = span(centre.y, radius + 1.0, (bbox[0], bbox[1]));
+    let (c0, c1) = span(centre.x, radius + 1.0, (bbox[2], bbox[3]));
+    for r in r0..r1 {
+        let dy = r as f64 - centre.y;
+        for c in c0..c1 {
+            let dx = c as f64 - centre.x;
+            let cov = coverage(radius - (dx * dx + dy * dy).sqrt());
+            if cov > 0.0 {
+                t[r * n + c] *= (1.0 - absorb * cov) as f32;
+            }
+        }
+    }
+}
+
+/// Multiplies an opaque straight strip (a lash segment) from `a_mm` to `b_mm` of width `width_mm` into `t`.
+/// The segment owns the samples whose projection falls in [0, 1) along it, so consecutive segments of a
+/// polyline do not double-cover their joints.
+pub fn multiply_segment(
+    grid: &GridGeometry,
+    t: &mut [f32],
+    bbox: [usize; 4],
+    a_mm: DVec2,
+    b_mm: DVec2,
+    width_mm: f64,
+) {
+    let n = grid.n;
+    let (a, b) = (grid.to_samples(a_mm), grid.to_samples(b_mm));
+    let half = 0.5 * width_mm / grid.spacing_mm();
+    let d = b - a;
+    let len2 = d.length_squared();
+    if len2 <= 0.0 {
+        return;
+    }
+    let reach = half + 1.0;
+    let (r0, r1) = span(
+        0.5 * (a.y + b.y),
+        0.5 * d.y.abs() + reach,
+        (bbox[0], bbox[1]),
+    );
+    let (c0, c1) = span(
+        0.5 * (a.x + b.x),
+        0.5 * d.x.abs() + reach,
+        (bbox[2], bbox[3]),
+    );
+    let inv_len = 1.0 / len2.sqrt();
+    for r in r0..r1 {
+        for c in c0..c1 {
+            let p = DVec2::new(c as f64, r as f64) - a;
+            let u = p.dot(d) / len2;
+            if !(0.0..1.0).contains(&u) {
+                continue;
+            }
+            let dist = (p.x * d.y - p.y * d.x).abs() * inv_len;
+            let cov = coverage(half - dist);
+            if cov > 0.0 {
+                t[r * n + c] *= (1.0 - cov) as f32;
+            }
+        }
+    }
+}
+
+/// The opacity of a fibre of width `w` and centre-line opacity `o` at distance `d` from its centre line,
+/// all lengths in samples (integral-conserving widening below two samples).
+#[inline]
+pub fn fibre_opacity(d: f64, w: f64, o: f64) -> f64 {
+    let width = w.max(2.0);
+    let peak = o * w / width;
+    if d.abs() >= 0.5 * width {
+        0.0
+    } else {
+        let c = (std::f64::consts::PI * d / width).cos();
+        peak * c * c
+    }
+}
+
+/// The signed coverage of a lid: the upper lid occludes y > edge, the lower lid y < edge (`upper` picks).
+#[inline]
+pub fn lid_coverage(y_mm: f64, edge_mm: f64, upper: bool, spacing_mm: f64) -> f64 {
+    let inside = if upper {
+        y_mm - edge_mm
+    } else {
+        edge_mm - y_mm
+    };
+    coverage(inside / spacing_mm)
+}
+
+/// Points of a lash's centre line: `segments + 1` points along a circular arc from `root` with initial
+/// direction `direction_rad`, curvature `kappa` (rad/mm) and length `length_mm`.
+pub fn lash_polyline(
+    root: DVec2,
+    direction_rad: f64,
+    kappa: f64,
+    length_mm: f64,
+    segments: usize,
+) -> Vec<DVec2> {
+    let ds = length_mm / segments as f64;
+    let mut points = Vec::with_capacity(segments + 1);
+    let mut p = root;
+    points.push(p);
+    for k in 0..segments {
+        // Midpoint direction of each piece: exact chords of the arc.
+        let theta = direction_rad + kappa * ds * (k as f64 + 0.5);
+        p += ds * DVec2::new(theta.cos(), theta.sin());
+        points.push(p);
+    }
+    points
+}
+
+/// The defocus phase coefficient a in rad/mm² for φ = a·r²: π ΔD/λ (ΔD in diopters, λ in nm), or for the
+/// non-physical rim override a = rim·(λ₀/λ)/R² (R = pupil radius in mm).
+pub fn phase_coefficient(defocus_d: f64, wavelength_nm: f64, rim: Option<(f64, f64, f64)>) -> f64 {
+    match rim {
+        // (rim phase at λ₀, λ₀ in nm, pupil radius in mm)
+        Some((rim_rad, reference_nm, radius_mm)) => {
+            rim_rad * (reference_nm / wavelength_nm) / (radius_mm * radius_mm).max(1e-12)
+        }
+        // π ΔD r²/λ with r in m (1 mm² = 1e-6 m²) and λ in m (1 nm = 1e-9 m).
+        None => std::f64::consts::PI * defocus_d * 1e-6 / (wavelength_nm * 1e-9),
+    }
+}
+
+/// Writes the field P = t·exp(i a r²) into `out` from the transmission `t`, separably: exp(i a (x² + y²)) =
+/// exp(i a x²)·exp(i a y²), with the per-column and per-row factors in `ex` and `ey` (length N each).
+/// Only rows and columns inside `bbox` are written; `out` must be zero elsewhere.
+pub fn write_field(
+    grid: &GridGeometry,
+    t: &[f32],
+    a: f64,
+    bbox: [usize; 4],
+    ex: &mut [Complex32],
+    ey: &mut [Complex32],
+    out: &mut [Complex32],
+) {
+    let n = grid.n;
+    let h = n as f64 / 2.0;
+    let dx = grid.spacing_mm();
+    for (k, (x, y)) in ex.iter_mut().zip(ey.iter_mut()).enumerate() {
+        let u = (k as f64 - h) * dx;
+        let z = Complex32::from_polar(1.0, (a * u * u) as f32);
+        *x = z;
+        *y = z;
+    }
+    for r in bbox[0]..bbox[1] {
+        let row_phase = ey[r];
+        let (t_row, out_row) = (&t[r * n..(r + 1) * n], &mut out[r * n..(r + 1) * n]);
+        for c in bbox[2]..bbox[3] {
+            out_row[c] = ex[c] * row_phase * t_row[c];
+        }
+    }
+}
+
+/// The largest phase step between neighbouring samples inside a pupil of radius `radius_mm` for φ = a r²:
+/// |∂φ/∂r|·Δ at the rim = 2|a| R Δ.
+pub fn max_phase_step(a: f64, radius_mm: f64, spacing_mm: f64) -> f64 {
+    2.0 * a.abs() * radius_mm * spacing_mm
+}
+
+/// The smallest grid size 2^a·3^b (up to 4096·2^k) whose phase step stays at or below π/2, for a
+/// current step `step` on a grid of side `n`.
+pub fn grid_needed(n: usize, step: f64) -> usize {
+    let target = (n as f64 * step / std::f64::consts::FRAC_PI_2).ceil() as usize;
+    (target.max(n)..)
+        .find(|&m| {
+            let mut k = m;
+            while k % 2 == 0 {
+                k /= 2;
+            }
+            while k % 3 == 0 {
+                k /= 3;
+            }
+            k == 1
+        })
+        .unwrap_or(target)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fibre_profile_conserves_its_integral() {
+        for w in [0.3, 0.8, 1.5, 4.0] {
+            let sum: f64 = (-400..=400)
+                .map(|i| fibre_opacity(i as f64 * 0.01, w, 0.2) * 0.01)
+                .sum();
+            assert!((sum - 0.2 * w / 2.0).abs() < 1e-3, "w {w}: {sum}");
+        }
+    }
+
+    #[test]
+    fn lash_polyline_has_its_length() {
+        let pts = lash_polyline(DVec2::ZERO, -1.0, 0.3, 2.5, 8);
+        let len: f64 = pts.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+        assert!((len - 2.5).abs() < 1e-12);
+    }
+}

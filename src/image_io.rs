@@ -1,0 +1,269 @@
+//! Image files: PSFs as OpenEXR (float32, scene-linear, with header attributes), log-scaled PNG previews,
+//! aperture PNGs, and user aperture images read from PNG or EXR.
+//!
+//! PSF EXRs are centred kernels (the optical axis at pixel (N/2, N/2)) usable directly as convolution
+//! kernels (e.g. Blender's or Unreal's convolution bloom). Header attributes: `degreesPerPixel` (float),
+//! `wavelengthNm` (float, the reference wavelength), `frame` (int), `timeSeconds` (double),
+//! `pupilDiameterMm` (float), `seed` (string, exact for any 64-bit seed).
+
+use std::io::Cursor;
+use std::path::Path;
+
+use exr::prelude::*;
+use std::result::Result;
+
+use crate::error::Error;
+
+/// Header values written into every PSF EXR.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PsfHeader {
+    /// Angular size of a pixel, degrees.
+    pub degrees_per_pixel: f64,
+    /// Reference wavelength, nm.
+    pub wavelength_nm: f64,
+    /// Frame index.
+    pub frame: u64,
+    /// Time of the frame, s.
+    pub time_s: f64,
+    /// Pupil diameter, mm.
+    pub pupil_diameter_mm: f64,
+    /// Run seed.
+    pub seed: u64,
+}
+
+/// Largest image side accepted from a file.
+pub const MAX_IMAGE_SIDE: usize = 16384;
+
+/// Encodes N × N planes (named channels) as a float32 EXR in memory.
+pub fn psf_exr_bytes(
+    n: usize,
+    channels: &[(&str, &[f32])],
+    header: &PsfHeader,
+    path: &Path,
+) -> Result<Vec<u8>, Error> {
+    let list = channels
+        .iter()
+        .map(|(name, data)| AnyChannel::new(*name, FlatSamples::F32(data.to_vec())))
+        .collect::<smallvec::SmallVec<[AnyChannel<FlatSamples>; 4]>>();
+    let mut attributes = LayerAttributes::named("psf");
+    let other = &mut attributes.other;
+    other.insert(
+        Text::from("degreesPerPixel"),
+        AttributeValue::F32(header.degrees_per_pixel as f32),
+    );
+    other.insert(
+        Text::from("wavelengthNm"),
+        AttributeValue::F32(header.wavelength_nm as f32),
+    );
+    other.insert(
+        Text::from("frame"),
+        AttributeValue::I32(header.frame.min(i32::MAX as u64) as i32),
+    );
+    other.insert(
+        Text::from("timeSeconds"),
+        AttributeValue::F64(header.time_s),
+    );
+    other.insert(
+        Text::from("pupilDiameterMm"),
+        AttributeValue::F32(header.pupil_diameter_mm as f32),
+    );
+    other.insert(
+        Text::from("seed"),
+        AttributeValue::Text(Text::from(header.seed.to_string().as_str())),
+    );
+    let layer = Layer::new(
+        (n, n),
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    let mut bytes = Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| Error::Encode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    Ok(bytes.into_inner())
+}
+
+/// Encodes 8-bit RGB pixels (w × h) as PNG.
+pub fn png_rgb8(w: u32, h: u32, rgb: Vec<u8>, path: &Path) -> Result<Vec<u8>, Error> {
+    let encode = |m: String| Error::Encode {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let img =
+        image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| encode("pixel buffer size".into()))?;
+    let mut bytes = Vec::new();
+    img.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(|e| encode(e.to_string()))?;
+    Ok(bytes)
+}
+
+/// Encodes a grey plane (values 0..=1) as a 16-bit grey PNG.
+pub fn png_grey16(n: usize, values: &[f32], path: &Path) -> Result<Vec<u8>, Error> {
+    let encode = |m: String| Error::Encode {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let data: Vec<u16> = values
+        .iter()
+        .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)
+        .collect();
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(n as u32, n as u32, data)
+        .ok_or_else(|| encode("pixel buffer size".into()))?;
+    let mut bytes = Vec::new();
+    img.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(|e| encode(e.to_string()))?;
+    Ok(bytes)
+}
+
+/// sRGB encoding of a linear value in 0..=1.
+pub fn srgb_encode(v: f32) -> f32 {
+    let v = v.clamp(0.0, 1.0);
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// A log-scaled preview of RGB planes: each pixel maps log₁₀(v / peak) over `decades` decades to 0..=1
+/// (hue kept by scaling all three channels by the luminance mapping), sRGB-encoded.
+pub fn log_preview(n: usize, planes: [&[f32]; 3], decades: f32) -> Vec<u8> {
+    let peak = planes
+        .iter()
+        .flat_map(|p| p.iter())
+        .cloned()
+        .fold(0.0f32, f32::max)
+        .max(f32::MIN_POSITIVE);
+    let mut out = Vec::with_capacity(n * n * 3);
+    for i in 0..n * n {
+        let (r, g, b) = (
+            planes[0][i].max(0.0),
+            planes[1][i].max(0.0),
+            planes[2][i].max(0.0),
+        );
+        let m = r.max(g).max(b);
+        let level = if m > 0.0 {
+            ((m / peak).log10() / decades + 1.0).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let k = if m > 0.0 { level / m } else { 0.0 };
+        for v in [r, g, b] {
+            out.push((srgb_encode(v * k) * 255.0).round() as u8);
+        }
+    }
+    out
+}
+
+/// Reads a grey aperture image (PNG: luminance / max code; EXR: the Y channel, else R, else the first)
+/// and resamples it bilinearly to `n` × `n` over the whole grid. Values are clamped to 0..=1.
+pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
+    let bad = |m: String| Error::Usage(format!("{}: aperture image: {m}", path.display()));
+    let is_exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let (w, h, grey) = if is_exr {
+        let meta = exr::meta::MetaData::read_from_file(path, false)
+            .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+        let size = meta
+            .headers
+            .first()
+            .map(|h| h.layer_size)
+            .ok_or_else(|| bad("no layers".into()))?;
+        if size.0 == 0 || size.1 == 0 || size.0 > MAX_IMAGE_SIDE || size.1 > MAX_IMAGE_SIDE {
+            return Err(bad(format!(
+                "size {}x{}: allowed sides 1..={MAX_IMAGE_SIDE}",
+                size.0, size.1
+            )));
+        }
+        let image = read_first_flat_layer_from_file(path)
+            .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+        let layer = image.layer_data;
+        let channels = &layer.channel_data.list;
+        let pick = ["Y", "R"]
+            .iter()
+            .find_map(|name| channels.iter().find(|c| c.name == Text::from(*name)))
+            .or_else(|| channels.first())
+            .ok_or_else(|| bad("no channels".into()))?;
+        let values: Vec<f32> = pick.sample_data.values_as_f32().collect();
+        (layer.size.0, layer.size.1, values)
+    } else {
+        let reader = image::ImageReader::open(path)
+            .map_err(|e| Error::Read {
+                path: path.to_path_buf(),
+                source: e,
+            })?
+            .with_guessed_format()
+            .map_err(|e| Error::Read {
+                path: path.to_path_buf(),
+                source: e,
+            })?;
+        let (w, h) = reader
+            .into_dimensions()
+            .map_err(|e| bad(format!("not a readable image ({e})")))?;
+        if w == 0 || h == 0 || w as usize > MAX_IMAGE_SIDE || h as usize > MAX_IMAGE_SIDE {
+            return Err(bad(format!(
+                "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
+            )));
+        }
+        let img = image::ImageReader::open(path)
+            .map_err(|e| Error::Read {
+                path: path.to_path_buf(),
+                source: e,
+            })?
+            .with_guessed_format()
+            .map_err(|e| Error::Read {
+                path: path.to_path_buf(),
+                source: e,
+            })?
+            .decode()
+            .map_err(|e| bad(format!("not a readable image ({e})")))?;
+        let luma = img.to_luma32f();
+        (w as usize, h as usize, luma.into_raw())
+    };
+    if w != h {
+        return Err(bad(format!(
+            "size {w}x{h}: allowed a square image (it spans the square aperture grid)"
+        )));
+    }
+    if grey.iter().any(|v| !v.is_finite()) {
+        return Err(bad(
+            "contains NaN or infinite values: allowed finite transmissions 0..=1".into(),
+        ));
+    }
+    Ok(resample_square(&grey, w, n)
+        .into_iter()
+        .map(|v| v.clamp(0.0, 1.0))
+        .collect())
+}
+
+/// Bilinear resampling of a square `w` × `w` plane to `n` × `n` (pixel centres aligned).
+pub fn resample_square(src: &[f32], w: usize, n: usize) -> Vec<f32> {
+    if w == n {
+        return src.to_vec();
+    }
+    let scale = w as f64 / n as f64;
+    let map = |k: usize| {
+        let x = ((k as f64 + 0.5) * scale - 0.5).clamp(0.0, (w - 1) as f64);
+        let i = (x.floor() as usize).min(w.saturating_sub(2));
+        (i, (x - i as f64) as f32)
+    };
+    let mut out = vec![0.0; n * n];
+    for r in 0..n {
+        let (i, fy) = map(r);
+        let i1 = (i + 1).min(w - 1);
+        for c in 0..n {
+            let (j, fx) = map(c);
+            let j1 = (j + 1).min(w - 1);
+            let top = src[i * w + j] * (1.0 - fx) + src[i * w + j1] * fx;
+            let bottom = src[i1 * w + j] * (1.0 - fx) + src[i1 * w + j1] * fx;
+            out[r * n + c] = top * (1.0 - fy) + bottom * fy;
+        }
+    }
+    out
+}

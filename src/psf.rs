@@ -1,0 +1,203 @@
+//! The eye's point spread function from its pupil-plane field (Fresnel / Fourier optics; MODEL.md §4).
+//!
+//! For an eye focused on a distant point, the retinal intensity is |F{P}|² with P = t·exp(iπ ΔD r²/λ)
+//! (the quadratic phase of the lens cancels the focusing term and leaves the defocus ΔD; Ritschel et al.
+//! 2009 Eq. 5 with the eye's own focus). Sampled on an N × N grid of width L, the PSF has samples every
+//! λ/L radians, a window of N λ/L radians, and its DC (the optical axis) at sample (N/2, N/2).
+//!
+//! Normalisation: every mono PSF sums to 1 (Σ F = 1; a fully closed eye gives an all-zero PSF), so the PSF
+//! is a pure redistribution of light; the light let in is recorded separately as the transmitted power
+//! Σ t² Δ² (mm²), so the hippus can also pulse brightness. The colour PSF's Y plane sums to 1.
+
+use bevy_ecs::prelude::*;
+use glam::DMat3;
+use rustfft::num_complex::Complex32;
+
+use crate::aperture::ApertureGrid;
+use crate::chromatic::ScaledChromatic;
+use crate::config::{Chromatic, Config, ImageMode};
+use crate::czt::ScaledDft;
+use crate::error::Error;
+use crate::fft2::Fft2;
+use crate::spectrum::{SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb};
+
+/// The current frame's PSFs (a resource).
+#[derive(Resource, Clone, Debug)]
+pub struct Psf {
+    /// Side N (same as the aperture grid).
+    pub n: usize,
+    /// Reference wavelength λ₀ of the mono PSF, nm.
+    pub reference_nm: f64,
+    /// Angular size of one sample, degrees: (λ₀/L)·180/π.
+    pub degrees_per_pixel: f64,
+    /// Monochromatic PSF at λ₀, N × N row-major, centred at (N/2, N/2), sums to 1.
+    pub mono: Vec<f32>,
+    /// Linear Rec. 709 RGB PSF, three N × N planes; its luminance sums to 1.
+    pub rgb: [Vec<f32>; 3],
+    /// Transmitted power of the aperture this frame, mm².
+    pub transmitted_mm2: f64,
+}
+
+impl Psf {
+    /// An empty PSF for a grid of side `n` and width `width_mm` at `reference_nm`.
+    pub fn new(n: usize, width_mm: f64, reference_nm: f64) -> Self {
+        Self {
+            n,
+            reference_nm,
+            degrees_per_pixel: degrees_per_pixel(reference_nm, width_mm),
+            mono: vec![0.0; n * n],
+            rgb: [vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]],
+            transmitted_mm2: 0.0,
+        }
+    }
+}
+
+/// Angular sample spacing in degrees for wavelength `nm` on an aperture `width_mm` wide: λ/L radians.
+pub fn degrees_per_pixel(nm: f64, width_mm: f64) -> f64 {
+    (nm * 1e-9 / (width_mm * 1e-3)).to_degrees()
+}
+
+/// Optics settings made once from the config (a resource).
+#[derive(Resource, Clone, Debug)]
+pub struct Optics {
+    /// Reference wavelength λ₀, nm.
+    pub reference_nm: f64,
+    /// Scaled or exact chromatic PSF.
+    pub chromatic: Chromatic,
+    /// Spectral samples (wavelength, XYZ weight).
+    pub samples: Vec<SpectralSample>,
+    /// XYZ → linear RGB.
+    pub xyz_to_rgb: DMat3,
+    /// Non-physical rim-phase override, rad.
+    pub rim_phase_rad: Option<f64>,
+    /// How the user image combines.
+    pub image_mode: ImageMode,
+    /// The user aperture image resampled to the grid, if any.
+    pub user_image: Option<Vec<f32>>,
+    /// Skip the colour PSF (mono only).
+    pub mono_only: bool,
+}
+
+impl Optics {
+    /// Builds the optics settings; reads the spectrum CSV and aperture image named in the config.
+    pub fn from_config(config: &Config) -> Result<Self, Error> {
+        let spectrum = Spectrum::from_config(&config.optics)?;
+        let samples = spectral_samples(&spectrum, &wavelengths_nm(&config.optics));
+        let n = config.aperture.grid as usize;
+        let user_image = match &config.aperture.image {
+            Some(path) => Some(crate::image_io::load_aperture_image(
+                std::path::Path::new(path),
+                n,
+            )?),
+            None => None,
+        };
+        Ok(Self {
+            reference_nm: config.optics.reference_nm,
+            chromatic: config.optics.chromatic,
+            samples,
+            xyz_to_rgb: xyz_to_rgb(),
+            rim_phase_rad: config.aperture.rim_phase_rad,
+            image_mode: config.aperture.image_mode,
+            user_image,
+            mono_only: false,
+        })
+    }
+}
+
+/// FFT plans, chromatic tables and work buffers, made once (a resource).
+#[derive(Resource)]
+pub struct PsfPlans {
+    /// The N × N FFT.
+    pub fft: Fft2,
+    /// The scaled chromatic integrator.
+    pub scaled: ScaledChromatic,
+    /// One scaled DFT per spectral sample (exact mode only).
+    pub exact: Vec<ScaledDft>,
+    /// A complex work grid.
+    pub work: Vec<Complex32>,
+    /// Per-column and per-row phase factors.
+    pub phase_x: Vec<Complex32>,
+    /// Per-row phase factors.
+    pub phase_y: Vec<Complex32>,
+    /// XYZ accumulators for the exact mode.
+    pub xyz: [Vec<f32>; 3],
+}
+
+impl PsfPlans {
+    /// Plans everything for a grid of side `n`.
+    pub fn new(n: usize, optics: &Optics) -> Self {
+        let exact = match optics.chromatic {
+            Chromatic::Exact => optics
+                .samples
+                .iter()
+                .map(|s| ScaledDft::new(n, optics.reference_nm / s.nm))
+                .collect(),
+            Chromatic::Scaled => Vec::new(),
+        };
+        Self {
+            fft: Fft2::new(n),
+            scaled: ScaledChromatic::new(
+                n,
+                optics.reference_nm,
+                &optics.samples,
+                optics.xyz_to_rgb,
+            ),
+            exact,
+            work: vec![Complex32::new(0.0, 0.0); n * n],
+            phase_x: vec![Complex32::new(0.0, 0.0); n],
+            phase_y: vec![Complex32::new(0.0, 0.0); n],
+            xyz: [vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]],
+        }
+    }
+}
+
+/// Inserts the optics resources (grid, PSF, settings, plans) for `config` into `world`.
+pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Result<(), Error> {
+    let mut optics = Optics::from_config(config)?;
+    optics.mono_only = mono_only;
+    let n = config.aperture.grid as usize;
+    world.insert_resource(ApertureGrid::new(n, config.aperture.width_mm));
+    world.insert_resource(Psf::new(n, config.aperture.width_mm, optics.reference_nm));
+    world.insert_resource(PsfPlans::new(n, &optics));
+    world.insert_resource(optics);
+    world.insert_resource(crate::resources::Warnings::default());
+    Ok(())
+}
+
+/// |F{field}|² with DC moved to (N/2, N/2), normalised to sum 1, written into `mono`. `work` is destroyed.
+pub fn mono_psf(fft: &mut Fft2, work: &mut [Complex32], mono: &mut [f32]) {
+    let n = fft.n;
+    fft.forward(work);
+    let h = n / 2;
+    let mut total = 0.0f64;
+    for r in 0..n {
+        let dst_row = (r + h) % n;
+        for c in 0..n {
+            let v = work[r * n + c].norm_sqr();
+            mono[dst_row * n + (c + h) % n] = v;
+            total += f64::from(v);
+        }
+    }
+    scale_to_unit_sum(mono, total);
+}
+
+/// Divides by `total` (no-op for a zero total: a closed eye keeps an all-zero PSF).
+pub fn scale_to_unit_sum(values: &mut [f32], total: f64) {
+    if total > 0.0 {
+        let inv = (1.0 / total) as f32;
+        for v in values {
+            *v *= inv;
+        }
+    }
+}
+
+/// Scales the three RGB planes so their luminance (the Y row of RGB → XYZ) sums to 1.
+pub fn normalise_luminance(rgb: &mut [Vec<f32>; 3], xyz_to_rgb: DMat3) {
+    let m = xyz_to_rgb.inverse();
+    let (wr, wg, wb) = (m.x_axis.y, m.y_axis.y, m.z_axis.y);
+    let sum = |p: &Vec<f32>| p.iter().map(|&v| f64::from(v)).sum::<f64>();
+    let y = wr * sum(&rgb[0]) + wg * sum(&rgb[1]) + wb * sum(&rgb[2]);
+    for plane in rgb.iter_mut() {
+        scale_to_unit_sum(plane, y);
+    }
+}

@@ -1,0 +1,15 @@
+//! Reads `ApertureGrid` (the field at λ₀); writes `Psf::mono` (|F{P}|², centred, sums to 1) and the
+//! transmitted power, using the FFT plan in `PsfPlans`.
+
+use bevy_ecs::prelude::*;
+
+use crate::aperture::ApertureGrid;
+use crate::psf::{Psf, PsfPlans, mono_psf};
+
+/// The monochromatic PSF of this frame's aperture.
+pub fn compute_psf(grid: Res<ApertureGrid>, mut plans: ResMut<PsfPlans>, mut psf: ResMut<Psf>) {
+    let PsfPlans { fft, work, .. } = &mut *plans;
+    work.copy_from_slice(&grid.field);
+    mono_psf(fft, work, &mut psf.mono);
+    psf.transmitted_mm2 = grid.transmitted_mm2;
+}

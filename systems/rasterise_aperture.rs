@@ -1,0 +1,157 @@
+//! Reads `Optics`, `EyeGeometry`, the static map, `Pupil`, `Eyelid`, `Eyelash`, `LensParticle`,
+//! `VitreousParticle` and `Accommodation`; writes `ApertureGrid` (transmission, field, transmitted power,
+//! phase step) and `Warnings`.
+//!
+//! Every part multiplies its transmission into one pupil-plane grid (MODEL.md §2): the pupil disc of the
+//! current diameter, the static map (fibres, cornea, retina, user image), the two lids (half-planes), the
+//! lashes (8-segment arcs), the lens particles at their grid-driven positions and the projected vitreous
+//! particles. Only the pupil's bounding box is written. Then the defocus phase φ = π ΔD r²/λ₀
+//! (ΔD = refractive error + the lens's accommodation defocus) makes the field P = t·exp(iφ); when the phase
+//! step between neighbouring samples exceeds π/2 a warning names the grid size that would sample it.
+
+use bevy_ecs::prelude::*;
+
+use crate::aperture::{
+    ApertureGrid, coverage, grid_needed, lash_polyline, lid_coverage, max_phase_step,
+    multiply_disc, multiply_segment, phase_coefficient, write_field,
+};
+use crate::components::{
+    Accommodation, Eyelash, Eyelid, LensParticle, LidSide, Pupil, VitreousParticle,
+};
+use crate::config::ImageMode;
+use crate::params::EyeGeometry;
+use crate::psf::{Optics, PsfPlans};
+use crate::resources::Warnings;
+
+/// Segments per lash polyline.
+pub const LASH_SEGMENTS: usize = 8;
+
+/// Rasterises this frame's aperture and field.
+#[allow(clippy::too_many_arguments)]
+pub fn rasterise_aperture(
+    optics: Res<Optics>,
+    geometry: Res<EyeGeometry>,
+    mut grid: ResMut<ApertureGrid>,
+    mut plans: ResMut<PsfPlans>,
+    mut warnings: ResMut<Warnings>,
+    pupils: Query<&Pupil>,
+    lids: Query<&Eyelid>,
+    lashes: Query<&Eyelash>,
+    lens_particles: Query<&LensParticle>,
+    vitreous_particles: Query<&VitreousParticle>,
+    accommodation: Query<&Accommodation>,
+) {
+    let diameter_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
+    let radius_mm = 0.5 * diameter_mm;
+    let ApertureGrid {
+        geometry: g,
+        transmission: t,
+        field,
+        static_map,
+        ..
+    } = &mut *grid;
+    let g = *g;
+    let (n, dx) = (g.n, g.spacing_mm());
+    t.fill(0.0);
+    field.fill(Default::default());
+    let replace = optics.user_image.is_some() && optics.image_mode == ImageMode::Replace;
+    let bbox = if replace {
+        [0, n, 0, n]
+    } else {
+        g.disc_bbox(radius_mm)
+    };
+    if replace {
+        t.copy_from_slice(static_map);
+    } else {
+        // Pupil disc × static parts × lids.
+        let upper = lids
+            .iter()
+            .find(|l| l.side == LidSide::Upper)
+            .map(|l| l.edge_mm);
+        let lower = lids
+            .iter()
+            .find(|l| l.side == LidSide::Lower)
+            .map(|l| l.edge_mm);
+        for r in bbox[0]..bbox[1] {
+            let y = g.position_mm(r, 0).y;
+            let lid = upper.map_or(1.0, |e| 1.0 - lid_coverage(y, e, true, dx))
+                * lower.map_or(1.0, |e| 1.0 - lid_coverage(y, e, false, dx));
+            if lid <= 0.0 {
+                continue;
+            }
+            for c in bbox[2]..bbox[3] {
+                let p = g.position_mm(r, c);
+                let disc = coverage((radius_mm - p.length()) / dx);
+                if disc > 0.0 {
+                    t[r * n + c] = (disc * lid) as f32 * static_map[r * n + c];
+                }
+            }
+        }
+        // Lashes: opaque arcs riding their lid.
+        for lash in &lashes {
+            let points = lash_polyline(
+                lash.root_mm,
+                lash.direction_rad,
+                lash.curvature_per_mm,
+                lash.length_mm,
+                LASH_SEGMENTS,
+            );
+            for w in points.windows(2) {
+                multiply_segment(&g, t, bbox, w[0], w[1], lash.width_mm);
+            }
+        }
+        // Moving particles (lens particles on the spring grid; vitreous particles projected).
+        let reach = radius_mm + dx;
+        for p in &lens_particles {
+            if p.centre_mm.length() < reach + p.radius_mm {
+                multiply_disc(&g, t, bbox, p.centre_mm, p.radius_mm, p.transmittance);
+            }
+        }
+        for p in &vitreous_particles {
+            if p.centre_mm.length() < reach + p.projected_radius_mm {
+                multiply_disc(
+                    &g,
+                    t,
+                    bbox,
+                    p.centre_mm,
+                    p.projected_radius_mm,
+                    p.transmittance,
+                );
+            }
+        }
+    }
+    // Transmitted power Σ t² Δ².
+    let mut power = 0.0f64;
+    for r in bbox[0]..bbox[1] {
+        power += t[r * n + bbox[2]..r * n + bbox[3]]
+            .iter()
+            .map(|&v| f64::from(v) * f64::from(v))
+            .sum::<f64>();
+    }
+    // Defocus phase at the reference wavelength.
+    let defocus_d =
+        geometry.refractive_error_d + accommodation.iter().next().map_or(0.0, |a| a.defocus_d);
+    let phase_radius = if replace { 0.5 * g.width_mm } else { radius_mm };
+    let rim = optics
+        .rim_phase_rad
+        .map(|rim| (rim, optics.reference_nm, phase_radius));
+    let a = phase_coefficient(defocus_d, optics.reference_nm, rim);
+    let PsfPlans {
+        phase_x, phase_y, ..
+    } = &mut *plans;
+    write_field(&g, t, a, bbox, phase_x, phase_y, field);
+    let step = max_phase_step(a, phase_radius, dx);
+    if step > std::f64::consts::FRAC_PI_2 && !warnings.phase_aliasing {
+        warnings.phase_aliasing = true;
+        warnings.messages.push(format!(
+            "defocus phase steps {step:.2} rad between samples at the pupil rim (more than π/2 aliases); \
+             use aperture.grid >= {} for {defocus_d:.3} D at {diameter_mm:.2} mm",
+            grid_needed(n, step)
+        ));
+    }
+    grid.bbox = bbox;
+    grid.transmitted_mm2 = power * dx * dx;
+    grid.pupil_diameter_mm = diameter_mm;
+    grid.defocus_d = defocus_d;
+    grid.max_phase_step_rad = step;
+}

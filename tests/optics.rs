@@ -1,0 +1,458 @@
+//! The optics stages against analytic answers and oracles: Airy ring, energy, Parseval, naive DFT,
+//! chirp-z, colour, chromatic direction, rasteriser areas, time series.
+
+mod common;
+
+use bevy_ecs::prelude::IntoScheduleConfigs;
+use common::{clear_pupil, first_dark_ring, optics_sim, second_moment};
+use eyeglare::Config;
+use eyeglare::aperture::ApertureGrid;
+use eyeglare::chromatic::rescale_naive;
+use eyeglare::config::{Chromatic, SpectrumKind};
+use eyeglare::czt::{ScaledDft, naive_scaled_dft2};
+use eyeglare::fft2::{Fft2, naive_dft2};
+use eyeglare::psf::{Optics, Psf, PsfPlans};
+use eyeglare::spectrum::{Spectrum, spectral_samples, wavelengths_nm};
+use rustfft::num_complex::Complex32;
+
+fn random_field(n: usize, seed: u64) -> Vec<Complex32> {
+    let mut s = seed;
+    let mut next = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 33) as f32) / (1u64 << 31) as f32 - 0.5
+    };
+    (0..n * n).map(|_| Complex32::new(next(), next())).collect()
+}
+
+#[test]
+fn fft_equals_the_naive_dft() {
+    for n in [8usize, 12, 16, 24, 32] {
+        let field = random_field(n, n as u64);
+        let mut fast = field.clone();
+        Fft2::new(n).forward(&mut fast);
+        let slow = naive_dft2(&field, n);
+        let peak = slow.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let err = fast
+            .iter()
+            .zip(&slow)
+            .map(|(a, b)| {
+                ((f64::from(a.re) - b.re).powi(2) + (f64::from(a.im) - b.im).powi(2)).sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            err / peak < 1e-5,
+            "N = {n}: max error {:.2e} of peak",
+            err / peak
+        );
+    }
+}
+
+#[test]
+fn chirp_z_equals_the_naive_scaled_dft() {
+    for (n, alpha) in [(8usize, 1.0), (16, 0.74), (16, 1.51), (24, 1.2), (32, 0.5)] {
+        let field = random_field(n, 3 + n as u64);
+        let mut fast = field.clone();
+        ScaledDft::new(n, alpha).transform(&mut fast);
+        let slow = naive_scaled_dft2(&field, n, alpha);
+        let peak = slow.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let err = fast
+            .iter()
+            .zip(&slow)
+            .map(|(a, b)| {
+                ((f64::from(a.re) - b.re).powi(2) + (f64::from(a.im) - b.im).powi(2)).sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            err / peak < 1e-5,
+            "N = {n}, α = {alpha}: max error {:.2e} of peak",
+            err / peak
+        );
+    }
+}
+
+#[test]
+fn parseval_holds_for_the_fft_path() {
+    let n = 256;
+    let field = random_field(n, 9);
+    let mut f = field.clone();
+    Fft2::new(n).forward(&mut f);
+    let lhs: f64 = f.iter().map(|z| f64::from(z.norm_sqr())).sum();
+    let rhs: f64 = field.iter().map(|z| f64::from(z.norm_sqr())).sum::<f64>() * (n * n) as f64;
+    assert!(
+        (lhs / rhs - 1.0).abs() < 1e-5,
+        "Σ|F|² / N²Σ|P|² = {}",
+        lhs / rhs
+    );
+}
+
+#[test]
+fn airy_first_dark_ring_at_1_22_lambda_over_d() {
+    for (n, d, l) in [
+        (256u32, 3.0, 15.0),
+        (384, 2.0, 12.0),
+        (512, 5.0, 25.0),
+        (512, 4.0, 30.0),
+    ] {
+        let config = clear_pupil(d, n, l);
+        let sim = optics_sim(&config, true);
+        let psf = sim.world.resource::<Psf>();
+        // 1.22 λ/D radians in samples of λ/L radians: 1.22 L/D.
+        let expected = 1.22 * l / d;
+        let found = first_dark_ring(&psf.mono, n as usize, expected);
+        let err = (found - expected).abs() / expected;
+        assert!(
+            err < 0.01,
+            "N {n}, D {d} mm, L {l} mm: ring at {found:.3} samples, 1.22 L/D = {expected:.3} ({:.2} %)",
+            100.0 * err
+        );
+        // The same in degrees.
+        let ring_deg = found * psf.degrees_per_pixel;
+        let airy_deg = (1.22 * 575e-9 / (d * 1e-3)).to_degrees();
+        assert!((ring_deg / airy_deg - 1.0).abs() < 0.01);
+    }
+}
+
+#[test]
+fn every_psf_sums_to_one() {
+    let mut config = Config::default();
+    config.aperture.grid = 256;
+    let mut sim = optics_sim(&config, false);
+    for _ in 0..5 {
+        sim.step();
+        let psf = sim.world.resource::<Psf>();
+        let mono: f64 = psf.mono.iter().map(|&v| f64::from(v)).sum();
+        assert!((mono - 1.0).abs() < 1e-5, "mono sums to {mono}");
+        let m = sim.world.resource::<Optics>().xyz_to_rgb.inverse();
+        let sum = |p: &Vec<f32>| p.iter().map(|&v| f64::from(v)).sum::<f64>();
+        let y = m.x_axis.y * sum(&psf.rgb[0])
+            + m.y_axis.y * sum(&psf.rgb[1])
+            + m.z_axis.y * sum(&psf.rgb[2]);
+        assert!((y - 1.0).abs() < 1e-5, "luminance sums to {y}");
+        assert!(psf.transmitted_mm2 > 0.0);
+    }
+}
+
+#[test]
+fn longer_wavelengths_spread_wider() {
+    let config = clear_pupil(3.0, 256, 15.0);
+    let sim = optics_sim(&config, false);
+    let psf = sim.world.resource::<Psf>();
+    let (r, b) = (
+        second_moment(&psf.rgb[0], 256),
+        second_moment(&psf.rgb[2], 256),
+    );
+    assert!(
+        r > b,
+        "red second moment {r:.3} should exceed blue's {b:.3}"
+    );
+    // The mono ring in degrees scales with the reference wavelength.
+    let ring = |nm: f64| {
+        let mut c = clear_pupil(3.0, 256, 15.0);
+        c.optics.reference_nm = nm;
+        let sim = optics_sim(&c, true);
+        let psf = sim.world.resource::<Psf>();
+        first_dark_ring(&psf.mono, 256, 1.22 * 15.0 / 3.0) * psf.degrees_per_pixel
+    };
+    let (r450, r650) = (ring(450.0), ring(650.0));
+    assert!(
+        (r650 / r450 - 650.0 / 450.0).abs() < 0.01,
+        "ring ratio {} vs {}",
+        r650 / r450,
+        650.0 / 450.0
+    );
+}
+
+#[test]
+fn equal_energy_is_achromatic_and_d65_is_white() {
+    let optics = Config::default().optics;
+    let samples = spectral_samples(&Spectrum::EqualEnergy, &wavelengths_nm(&optics));
+    let xyz: glam::DVec3 = samples.iter().map(|s| s.xyz).sum();
+    let (x, y) = (xyz.x / xyz.element_sum(), xyz.y / xyz.element_sum());
+    assert!(
+        (x - 1.0 / 3.0).abs() < 1e-3 && (y - 1.0 / 3.0).abs() < 1e-3,
+        "chromaticity ({x:.5}, {y:.5})"
+    );
+    // D65 through the whole pipeline: the RGB planes sum to equal values.
+    let mut config = clear_pupil(2.0, 256, 20.0);
+    config.optics.spectrum = SpectrumKind::D65;
+    let sim = optics_sim(&config, false);
+    let psf = sim.world.resource::<Psf>();
+    let sums: Vec<f64> = psf
+        .rgb
+        .iter()
+        .map(|p| p.iter().map(|&v| f64::from(v)).sum())
+        .collect();
+    for s in &sums {
+        assert!((s / sums[1] - 1.0).abs() < 1e-3, "D65 RGB sums {sums:?}");
+    }
+}
+
+#[test]
+fn scaled_integration_equals_its_naive_oracle() {
+    let mut config = Config::default();
+    config.aperture.grid = 96;
+    let sim = optics_sim(&config, false);
+    let psf = sim.world.resource::<Psf>();
+    let optics = sim.world.resource::<Optics>();
+    let xyz = rescale_naive(&psf.mono, 96, optics.reference_nm, &optics.samples);
+    // Convert the oracle's XYZ with the same matrix and normalise its luminance the same way.
+    let m = optics.xyz_to_rgb;
+    let y_total: f64 = xyz[1].iter().sum();
+    let mut max_err: f64 = 0.0;
+    let peak = psf.rgb[1].iter().cloned().fold(0.0f32, f32::max) as f64;
+    for i in 0..96 * 96 {
+        let rgb = m * glam::DVec3::new(xyz[0][i], xyz[1][i], xyz[2][i]) / y_total;
+        for (c, v) in [rgb.x, rgb.y, rgb.z].into_iter().enumerate() {
+            max_err = max_err.max((f64::from(psf.rgb[c][i]) - v).abs());
+        }
+    }
+    assert!(
+        max_err / peak < 1e-4,
+        "max error {:.2e} of peak",
+        max_err / peak
+    );
+}
+
+/// Relative L1 and L2 error of the scaled RGB PSF against the exact one, for `config`.
+fn scaled_vs_exact(config: &Config) -> (f64, f64) {
+    let rgb = |chromatic| {
+        let mut c = config.clone();
+        c.optics.chromatic = chromatic;
+        let sim = optics_sim(&c, false);
+        sim.world.resource::<Psf>().rgb.clone()
+    };
+    let (scaled, exact) = (rgb(Chromatic::Scaled), rgb(Chromatic::Exact));
+    let (mut l1, mut n1, mut l2, mut n2) = (0.0, 0.0, 0.0, 0.0);
+    for c in 0..3 {
+        for (a, b) in scaled[c].iter().zip(&exact[c]) {
+            let (a, b) = (f64::from(*a), f64::from(*b));
+            l1 += (a - b).abs();
+            n1 += b.abs();
+            l2 += (a - b).powi(2);
+            n2 += b * b;
+        }
+    }
+    (l1 / n1, (l2 / n2).sqrt())
+}
+
+#[test]
+fn scaled_chromatic_error_against_exact() {
+    // A clear pupil filling half the grid (the seed's numpy check: ≈ 12 % relative L2 with bilinear).
+    let half = clear_pupil(5.0, 256, 10.0);
+    let (l1, l2) = scaled_vs_exact(&half);
+    println!(
+        "clear pupil filling half the grid: relative L1 {:.4}, L2 {:.4}",
+        l1, l2
+    );
+    assert!(
+        l2 < 0.15 && l1 < 0.15,
+        "half-grid pupil: L1 {l1:.4}, L2 {l2:.4}"
+    );
+    // The default eye (particles, fibres, lashes, defocus).
+    let mut eye = Config::default();
+    eye.aperture.grid = 256;
+    let (l1, l2) = scaled_vs_exact(&eye);
+    println!("default eye at 256²: relative L1 {:.4}, L2 {:.4}", l1, l2);
+    assert!(
+        l2 < 0.25 && l1 < 0.25,
+        "default eye: L1 {l1:.4}, L2 {l2:.4}"
+    );
+}
+
+#[test]
+fn disc_areas_are_exact() {
+    // The pupil disc alone covers πD²/4 within 0.5 % at 512².
+    for d in [1.5, 3.0, 6.66, 9.0] {
+        let config = clear_pupil(d, 512, 10.0);
+        let sim = optics_sim(&config, true);
+        let grid = sim.world.resource::<ApertureGrid>();
+        let dx = grid.geometry.spacing_mm();
+        let area: f64 = grid.transmission.iter().map(|&t| f64::from(t)).sum::<f64>() * dx * dx;
+        let exact = std::f64::consts::PI * d * d / 4.0;
+        assert!(
+            (area / exact - 1.0).abs() < 0.005,
+            "D {d}: {area:.5} mm² vs {exact:.5} mm²"
+        );
+    }
+    // Particles (above and below a sample in size) absorb their area times (1 − τ).
+    use eyeglare::aperture::{GridGeometry, multiply_disc};
+    let g = GridGeometry {
+        n: 512,
+        width_mm: 10.0,
+    };
+    let dx = g.spacing_mm();
+    for r in [0.004, 0.009, 0.03, 0.2] {
+        let mut t = vec![1.0f32; 512 * 512];
+        multiply_disc(
+            &g,
+            &mut t,
+            [0, 512, 0, 512],
+            glam::DVec2::new(0.0123, -0.0456),
+            r,
+            0.25,
+        );
+        let absorbed: f64 = t.iter().map(|&v| 1.0 - f64::from(v)).sum::<f64>() * dx * dx;
+        let exact = std::f64::consts::PI * r * r * 0.75;
+        assert!(
+            (absorbed / exact - 1.0).abs() < 0.02,
+            "r {r}: absorbed {absorbed:.3e} vs {exact:.3e}"
+        );
+    }
+}
+
+#[test]
+fn nothing_is_drawn_outside_the_grid_or_the_pupil() {
+    use eyeglare::aperture::{GridGeometry, multiply_disc, multiply_segment};
+    let g = GridGeometry {
+        n: 64,
+        width_mm: 10.0,
+    };
+    let mut t = vec![1.0f32; 64 * 64];
+    // Shapes partly or wholly outside the grid: no panic, only in-grid samples change.
+    multiply_disc(
+        &g,
+        &mut t,
+        [0, 64, 0, 64],
+        glam::DVec2::new(5.0, 5.0),
+        0.5,
+        0.0,
+    );
+    multiply_disc(
+        &g,
+        &mut t,
+        [0, 64, 0, 64],
+        glam::DVec2::new(50.0, -50.0),
+        3.0,
+        0.0,
+    );
+    multiply_segment(
+        &g,
+        &mut t,
+        [0, 64, 0, 64],
+        glam::DVec2::new(-9.0, 4.9),
+        glam::DVec2::new(9.0, 4.9),
+        0.3,
+    );
+    assert!(t.iter().all(|v| (0.0..=1.0).contains(v)));
+    // The default eye writes nothing outside its pupil disc.
+    let mut config = Config::default();
+    config.aperture.grid = 256;
+    let sim = optics_sim(&config, true);
+    let grid = sim.world.resource::<ApertureGrid>();
+    let radius = grid.pupil_diameter_mm / 2.0 + grid.geometry.spacing_mm();
+    for r in 0..256 {
+        for c in 0..256 {
+            if grid.geometry.position_mm(r, c).length() > radius {
+                assert_eq!(
+                    grid.transmission[r * 256 + c],
+                    0.0,
+                    "sample ({r}, {c}) outside the pupil"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn lashes_and_lids_move_the_aperture() {
+    use eyeglare::components::{Eyelid, LidSide};
+    let mut config = Config::default();
+    config.aperture.grid = 256;
+    config.pupil.diameter_mm = Some(8.0);
+    config.lids.blink_rate_per_min = 0.0;
+    config.lids.squint_rate_per_min = 0.0;
+    let mut sim = optics_sim(&config, true);
+    let before = sim.world.resource::<ApertureGrid>().transmission.clone();
+    // Lower the upper lid by 2 mm by hand; the lashes follow in the next frame, the aperture changes.
+    let mut q = sim.world.query::<&mut Eyelid>();
+    for mut lid in q.iter_mut(&mut sim.world) {
+        if lid.side == LidSide::Upper {
+            lid.edge_mm -= 2.0;
+        }
+    }
+    let mut schedule = bevy_ecs::schedule::Schedule::default();
+    schedule.add_systems(
+        (
+            eyeglare::systems::attach_eyelashes,
+            eyeglare::systems::rasterise_aperture,
+        )
+            .chain(),
+    );
+    schedule.run(&mut sim.world);
+    let after = &sim.world.resource::<ApertureGrid>().transmission;
+    let g = sim.world.resource::<ApertureGrid>().geometry;
+    let (mut above, mut changed_below_edge) = (0.0f64, 0usize);
+    for r in 0..256 {
+        for c in 0..256 {
+            let y = g.position_mm(r, c).y;
+            let (a, b) = (before[r * 256 + c], after[r * 256 + c]);
+            if y > 2.6 + 0.05 {
+                above += f64::from(b);
+            }
+            // Lashes now hang below the new edge (2.6 mm): samples there darkened.
+            if y < 2.6 - 0.1 && b < a - 0.5 {
+                changed_below_edge += 1;
+            }
+        }
+    }
+    assert_eq!(
+        above, 0.0,
+        "the lowered lid covers everything above its edge"
+    );
+    assert!(
+        changed_below_edge > 20,
+        "lashes moved down with the lid: {changed_below_edge} samples darkened"
+    );
+}
+
+#[test]
+fn consecutive_psfs_differ_and_repeat_with_the_seed() {
+    let mut config = Config::default();
+    config.aperture.grid = 128;
+    let run = || {
+        let mut sim = optics_sim(&config, false);
+        let mut frames = vec![sim.world.resource::<Psf>().rgb.clone()];
+        for _ in 0..3 {
+            sim.step();
+            frames.push(sim.world.resource::<Psf>().rgb.clone());
+        }
+        frames
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b, "same seed, same PSFs");
+    for w in a.windows(2) {
+        assert_ne!(w[0], w[1], "the eye moved between frames, so did its PSF");
+    }
+    let _ = PsfPlans::new; // the plans are made once per run (see insert_optics)
+}
+
+#[test]
+fn large_defocus_warns_with_the_grid_it_needs() {
+    let mut config = clear_pupil(8.0, 128, 10.0);
+    config.eye.refractive_error_d = 6.0;
+    let sim = optics_sim(&config, true);
+    let w = sim.world.resource::<eyeglare::resources::Warnings>();
+    assert_eq!(w.messages.len(), 1, "{:?}", w.messages);
+    assert!(
+        w.messages[0].contains("aperture.grid >="),
+        "{}",
+        w.messages[0]
+    );
+    // The step formula: 2 a R Δ with a = π ΔD/λ.
+    let a = std::f64::consts::PI * 6.0 * 1e-6 / 575e-9;
+    let step = 2.0 * a * 4.0 * (10.0 / 128.0);
+    let grid = sim.world.resource::<ApertureGrid>();
+    assert!((grid.max_phase_step_rad - step).abs() < 1e-9);
+    let needed: usize = w.messages[0]
+        .split("aperture.grid >= ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(2.0 * a * 4.0 * (10.0 / needed as f64) <= std::f64::consts::FRAC_PI_2);
+}
