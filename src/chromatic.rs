@@ -93,8 +93,42 @@ impl AxisMap {
     }
 }
 
+/// A dot product with eight independent accumulators (so it vectorises).
+#[inline]
+pub fn dot8(a: &[f32], b: &[f32]) -> f32 {
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0f32; 8];
+    for (x, y) in ca.zip(cb) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+/// The summed-area table of an N × N plane: `sat[(i)(n + 1) + j]` = Σ of rows < i, columns < j.
+pub fn summed_area(plane: &[f32], n: usize, sat: &mut [f64]) {
+    let w = n + 1;
+    sat[..w].fill(0.0);
+    for i in 0..n {
+        let mut run = 0.0f64;
+        sat[(i + 1) * w] = 0.0;
+        for j in 0..n {
+            run += f64::from(plane[i * n + j]);
+            sat[(i + 1) * w + j + 1] = sat[i * w + j + 1] + run;
+        }
+    }
+}
+
 /// The energy gain of one wavelength: footprint energy over the sum of its point samples (1 if empty).
-pub fn energy_gain(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
+/// `sat` is the summed-area table of `mono` (see [`summed_area`]).
+pub fn energy_gain(map: &AxisMap, mono: &[f32], n: usize, sat: &[f64]) -> f64 {
     let Some((first, last)) = map.source_range() else {
         return 1.0;
     };
@@ -103,28 +137,20 @@ pub fn energy_gain(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
     let edge_lo = (c + map.scale * (-0.5 - c)).max(-0.5);
     let edge_hi = (c + map.scale * ((n - 1) as f64 + 0.5 - c)).min(n as f64 - 0.5);
     let box_lo = edge_lo.ceil().max(0.0) as usize;
-    let box_hi = (edge_hi.floor().max(0.0) as usize).min(n - 1);
-    let mut footprint = 0.0f64;
+    let box_hi = (edge_hi.floor().max(0.0) as usize).min(n - 1) + 1;
+    let w = n + 1;
+    let footprint = sat[box_hi * w + box_hi] - sat[box_lo * w + box_hi] - sat[box_hi * w + box_lo]
+        + sat[box_lo * w + box_lo];
+    // Sum of the point samples: Σᵢⱼ F₀[i, j] A(i) A(j), times s² (the weights carry s²).
+    let received = &map.received[first..=last];
     let mut sampled = 0.0f64;
-    for i in first.min(box_lo)..=last.max(box_hi) {
-        let row = &mono[i * n..(i + 1) * n];
-        if (box_lo..=box_hi).contains(&i) {
-            footprint += row[box_lo..=box_hi]
-                .iter()
-                .map(|&v| f64::from(v))
-                .sum::<f64>();
-        }
+    for i in first..=last {
         let a = map.received[i];
         if a != 0.0 {
-            let dot: f32 = row[first..=last]
-                .iter()
-                .zip(&map.received[first..=last])
-                .map(|(&m, &w)| m * w)
-                .sum();
-            sampled += f64::from(a) * f64::from(dot);
+            sampled +=
+                f64::from(a) * f64::from(dot8(&mono[i * n + first..=i * n + last], received));
         }
     }
-    // The s² factor is in the weights, so the sampled energy is s²·Σ.
     let sampled = sampled * map.scale * map.scale;
     if sampled > 0.0 {
         footprint / sampled
@@ -144,6 +170,8 @@ pub struct ScaledChromatic {
     pub xyz_to_rgb: [[f32; 3]; 3],
     /// This frame's per-wavelength XYZ weights including the energy gain.
     gains: Vec<[f32; 3]>,
+    /// Summed-area table of this frame's mono PSF, (N + 1)².
+    sat: Vec<f64>,
 }
 
 impl ScaledChromatic {
@@ -161,6 +189,7 @@ impl ScaledChromatic {
             maps,
             xyz_to_rgb,
             gains,
+            sat: vec![0.0; (n + 1) * (n + 1)],
         }
     }
 
@@ -168,14 +197,15 @@ impl ScaledChromatic {
     pub fn integrate(&mut self, mono: &[f32], rgb: &mut [Vec<f32>; 3]) {
         let n = self.n;
         // Per-wavelength energy gains (parallel over wavelengths; deterministic: each is one sum).
-        let gains: Vec<f64> = self
-            .maps
-            .par_iter()
-            .map(|m| energy_gain(m, mono, n))
-            .collect();
-        for ((g, map), gain) in self.gains.iter_mut().zip(&self.maps).zip(gains) {
-            *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
-        }
+        summed_area(mono, n, &mut self.sat);
+        let sat = &self.sat;
+        self.gains
+            .par_iter_mut()
+            .zip(&self.maps)
+            .for_each(|(g, map)| {
+                let gain = energy_gain(map, mono, n, sat);
+                *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
+            });
         let (maps, weights, m) = (&self.maps, &self.gains, &self.xyz_to_rgb);
         let [r_out, g_out, b_out] = rgb;
         r_out
@@ -184,11 +214,9 @@ impl ScaledChromatic {
             .zip(b_out.par_chunks_mut(n))
             .enumerate()
             .for_each_init(
-                || (vec![0f32; n], [vec![0f32; n], vec![0f32; n], vec![0f32; n]]),
+                || (vec![0f32; n], vec![[0f32; 3]; n]),
                 |(blend, xyz), (row, ((r, g), b))| {
-                    for channel in xyz.iter_mut() {
-                        channel.fill(0.0);
-                    }
+                    xyz.fill([0.0; 3]);
                     for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
                         if row < map.lo || row >= map.hi {
                             continue;
@@ -206,17 +234,21 @@ impl ScaledChromatic {
                             *out = a + fy * (b - a);
                         }
                         // Horizontal: gather along the blended row and accumulate XYZ.
-                        let [x, y, z] = xyz;
-                        for k in map.lo..map.hi {
-                            let j = map.index[k] as usize;
-                            let v = blend[j] + map.frac[k] * (blend[j + 1] - blend[j]);
-                            x[k] += wx * v;
-                            y[k] += wy * v;
-                            z[k] += wz * v;
+                        let (lo, hi) = (map.lo, map.hi);
+                        for ((acc, &j), &f) in xyz[lo..hi]
+                            .iter_mut()
+                            .zip(&map.index[lo..hi])
+                            .zip(&map.frac[lo..hi])
+                        {
+                            let j = j as usize;
+                            let (b0, b1) = (blend[j], blend[j + 1]);
+                            let v = b0 + f * (b1 - b0);
+                            acc[0] += wx * v;
+                            acc[1] += wy * v;
+                            acc[2] += wz * v;
                         }
                     }
-                    for k in 0..n {
-                        let (x, y, z) = (xyz[0][k], xyz[1][k], xyz[2][k]);
+                    for (k, &[x, y, z]) in xyz.iter().enumerate() {
                         r[k] = m[0][0] * x + m[0][1] * y + m[0][2] * z;
                         g[k] = m[1][0] * x + m[1][1] * y + m[1][2] * z;
                         b[k] = m[2][0] * x + m[2][1] * y + m[2][2] * z;
@@ -302,7 +334,9 @@ mod tests {
         mono.iter_mut().for_each(|v| *v /= total);
         for s in [0.75, 0.9, 1.1, 1.5] {
             let map = AxisMap::new(n, s, DVec3::new(0.0, 1.0, 0.0));
-            let gain = energy_gain(&map, &mono, n);
+            let mut sat = vec![0.0; (n + 1) * (n + 1)];
+            summed_area(&mono, n, &mut sat);
+            let gain = energy_gain(&map, &mono, n, &sat);
             let mut sum = 0.0f64;
             for row in map.lo..map.hi {
                 for k in map.lo..map.hi {

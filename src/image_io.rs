@@ -85,7 +85,41 @@ pub fn psf_exr_bytes(
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-    Ok(bytes.into_inner())
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes).ok_or_else(|| Error::Encode {
+        path: path.to_path_buf(),
+        message: "unexpected EXR header layout".into(),
+    })?;
+    Ok(bytes)
+}
+
+/// Rewrites a single-part EXR header with its attributes sorted by name, in place. The exr crate keeps
+/// custom attributes in a hash map, so their order (not their content) varies between processes; sorting
+/// makes equal images equal bytes. The header's length does not change, so the offset table stays valid.
+pub fn sort_header_attributes(bytes: &mut [u8]) -> Option<()> {
+    // Magic number and version field, then attributes: name\0 type\0 size:i32 value, ended by a \0.
+    let mut pos = 8;
+    let mut attributes: Vec<(Vec<u8>, Vec<u8>)> = Vec::new();
+    loop {
+        if *bytes.get(pos)? == 0 {
+            break;
+        }
+        let start = pos;
+        let name_end = pos + bytes.get(pos..)?.iter().position(|&b| b == 0)?;
+        let type_end = name_end + 1 + bytes.get(name_end + 1..)?.iter().position(|&b| b == 0)?;
+        let size = i32::from_le_bytes(bytes.get(type_end + 1..type_end + 5)?.try_into().ok()?);
+        let end = type_end + 5 + usize::try_from(size).ok()?;
+        bytes.get(start..end)?;
+        attributes.push((bytes[start..name_end].to_vec(), bytes[start..end].to_vec()));
+        pos = end;
+    }
+    attributes.sort();
+    let mut out = 8;
+    for (_, raw) in attributes {
+        bytes[out..out + raw.len()].copy_from_slice(&raw);
+        out += raw.len();
+    }
+    Some(())
 }
 
 /// Encodes 8-bit RGB pixels (w × h) as PNG.
@@ -187,7 +221,7 @@ pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
         let channels = &layer.channel_data.list;
         let pick = ["Y", "R"]
             .iter()
-            .find_map(|name| channels.iter().find(|c| c.name == Text::from(*name)))
+            .find_map(|name| channels.iter().find(|c| c.name.eq(name)))
             .or_else(|| channels.first())
             .ok_or_else(|| bad("no channels".into()))?;
         let values: Vec<f32> = pick.sample_data.values_as_f32().collect();

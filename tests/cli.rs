@@ -321,3 +321,59 @@ fn readme_documents_every_config_key() {
         );
     }
 }
+
+#[test]
+fn psf_series_is_deterministic_and_checks_its_grid() {
+    let (a, b) = (temp_dir("psf-a"), temp_dir("psf-b"));
+    for d in [&a, &b] {
+        let o = eyeglare(&[
+            "psf",
+            "--frames",
+            "3",
+            "--grid",
+            "128",
+            "--seed",
+            "5",
+            "--out",
+            d.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in [
+        "psf_0000.exr",
+        "psf_0002.exr",
+        "psf_0001.png",
+        "state.csv",
+        "run.json",
+    ] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between runs"
+        );
+    }
+    assert!(
+        std::fs::read(a.join("psf_0000.exr")).unwrap()
+            != std::fs::read(a.join("psf_0001.exr")).unwrap()
+    );
+    let bad = temp_dir("psf-bad");
+    let o = eyeglare(&[
+        "psf",
+        "--frames",
+        "1",
+        "--grid",
+        "500",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--grid") && err.contains("aperture.grid = 500") && err.contains("2^a·3^b"),
+        "{err}"
+    );
+    assert!(!bad.exists());
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -456,3 +456,125 @@ fn large_defocus_warns_with_the_grid_it_needs() {
         .unwrap();
     assert!(2.0 * a * 4.0 * (10.0 / needed as f64) <= std::f64::consts::FRAC_PI_2);
 }
+
+#[test]
+fn scatter_budget_matches_the_seeds_table() {
+    let (rows, core_px) = eyeglare::scatter::scatter_budget(&Config::default()).unwrap();
+    assert!(
+        (core_px - 3.0 * 1.22 * 10.0 / 3.7602).abs() < 0.01,
+        "core radius {core_px}"
+    );
+    let share = |part: &str| 100.0 * rows.iter().find(|r| r.part == part).unwrap().share;
+    let total: f64 = rows.iter().map(|r| r.share).sum();
+    assert!((total - 1.0).abs() < 1e-9);
+    // Ritschel et al. 2009 Table 1: cornea 25–30 %, lens 40 %, vitreous 10 %, retina 20 % (± 5 points).
+    for (part, lo, hi) in [
+        ("cornea", 20.0, 35.0),
+        ("lens", 35.0, 45.0),
+        ("vitreous", 5.0, 15.0),
+        ("retina", 15.0, 25.0),
+    ] {
+        let s = share(part);
+        assert!(
+            (lo..=hi).contains(&s),
+            "{part}: {s:.1} % outside {lo}..{hi}"
+        );
+    }
+}
+
+#[test]
+fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
+    let dir = std::env::temp_dir().join(format!("eyeglare-psf-exr-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut config = Config::default();
+    config.aperture.grid = 128;
+    config.run.seed = 42;
+    eyeglare::cli::psf_series(
+        &config,
+        3,
+        &dir,
+        false,
+        eyeglare::cli::PsfOptions {
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let image = exr::prelude::read_all_data_from_file(dir.join("psf_0002.exr")).unwrap();
+    let layer = &image.layer_data[0];
+    let attrs = &layer.attributes.other;
+    let get = |k: &str| attrs.get(&exr::prelude::Text::from(k)).cloned();
+    use exr::prelude::AttributeValue;
+    assert!(
+        matches!(get("degreesPerPixel"), Some(AttributeValue::F32(v)) if (f64::from(v) - 0.0032944).abs() < 1e-6)
+    );
+    assert_eq!(get("frame"), Some(AttributeValue::I32(2)));
+    assert_eq!(
+        get("seed"),
+        Some(AttributeValue::Text(exr::prelude::Text::from("42")))
+    );
+    assert!(matches!(get("wavelengthNm"), Some(AttributeValue::F32(v)) if v == 575.0));
+    assert!(
+        matches!(get("timeSeconds"), Some(AttributeValue::F64(t)) if (t - 2.0 / 24.0).abs() < 1e-12)
+    );
+    assert!(matches!(
+        get("pupilDiameterMm"),
+        Some(AttributeValue::F32(_))
+    ));
+    assert_eq!(layer.size.0, 128);
+    let names: Vec<String> = match &layer.channel_data {
+        exr::prelude::AnyChannels { list } => list.iter().map(|c| c.name.to_string()).collect(),
+    };
+    assert_eq!(names, ["B", "G", "R"]);
+    for f in ["psf_0000.png", "state.csv", "state.png", "run.json"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("run.json")).unwrap()).unwrap();
+    assert!((run["degrees_per_pixel"].as_f64().unwrap() - 0.0032944).abs() < 1e-6);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn user_aperture_image_replaces_or_multiplies() {
+    let dir = std::env::temp_dir().join(format!("eyeglare-aperture-img-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 64 × 64 grey PNG: a bright square (1.0) on 0.5.
+    let img = image::GrayImage::from_fn(64, 64, |x, y| {
+        image::Luma([if (16..48).contains(&x) && (16..48).contains(&y) {
+            255
+        } else {
+            128
+        }])
+    });
+    let path = dir.join("square.png");
+    img.save(&path).unwrap();
+    let mut config = clear_pupil(9.0, 64, 10.0);
+    config.aperture.image = Some(path.display().to_string());
+    config.aperture.image_mode = eyeglare::config::ImageMode::Replace;
+    let sim = optics_sim(&config, true);
+    let t = &sim.world.resource::<ApertureGrid>().transmission;
+    assert!((t[32 * 64 + 32] - 1.0).abs() < 1e-6 && (t[2 * 64 + 2] - 128.0 / 255.0).abs() < 1e-3);
+    config.aperture.image_mode = eyeglare::config::ImageMode::Multiply;
+    let sim = optics_sim(&config, true);
+    let t = &sim.world.resource::<ApertureGrid>().transmission;
+    assert_eq!(
+        t[2 * 64 + 2],
+        0.0,
+        "outside the pupil stays dark when multiplying"
+    );
+    assert!((t[32 * 64 + 32] - 1.0).abs() < 1e-6);
+    // A non-square image is refused with a clear message.
+    image::GrayImage::new(64, 32)
+        .save(dir.join("wide.png"))
+        .unwrap();
+    config.aperture.image = Some(dir.join("wide.png").display().to_string());
+    let err = eyeglare::psf::Optics::from_config(&config)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("wide.png") && err.contains("64x32") && err.contains("square"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

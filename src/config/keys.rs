@@ -644,10 +644,10 @@ pub fn is_2a3b(n: u32) -> bool {
         return false;
     }
     let mut m = n;
-    while m % 2 == 0 {
+    while m.is_multiple_of(2) {
         m /= 2;
     }
-    while m % 3 == 0 {
+    while m.is_multiple_of(3) {
         m /= 3;
     }
     m == 1

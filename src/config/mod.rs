@@ -168,15 +168,15 @@ pub struct LensConfig {
     pub fibres: u32,
     /// Fibre width in mm, 0.001..=1. Default 0.012.
     pub fibre_width_mm: f64,
-    /// Fibre opacity (1 − transmittance at its centre line), 0..=1. Default 0.12.
+    /// Fibre opacity (1 − amplitude transmittance at its centre line), 0..=1. Default 0.14.
     pub fibre_opacity: f64,
     /// Radius where fibres start, in mm, 0..=10. Default 0.6.
     pub fibre_inner_mm: f64,
     /// Lens particles riding the grid (the ciliary corona), 0..=1000000. Default 750.
     pub particles: u32,
-    /// Mean lens-particle radius in mm, 0.0005..=1. Default 0.008.
+    /// Mean lens-particle radius in mm, 0.0005..=1. Default 0.009.
     pub particle_radius_mm: f64,
-    /// Lens-particle transmittance, 0..=1. Default 0.2.
+    /// Lens-particle amplitude transmittance, 0..=1. Default 0.2.
     pub particle_transmittance: f64,
     /// Masses per side of the spring grid, 3..=129. Default 17 (Ritschel et al.).
     pub grid: u32,
@@ -207,10 +207,10 @@ impl Default for LensConfig {
             enabled: true,
             fibres: 200,
             fibre_width_mm: 0.012,
-            fibre_opacity: 0.12,
+            fibre_opacity: 0.14,
             fibre_inner_mm: 0.6,
             particles: 750,
-            particle_radius_mm: 0.008,
+            particle_radius_mm: 0.009,
             particle_transmittance: 0.2,
             grid: 17,
             half_width_mm: 5.0,
@@ -235,11 +235,11 @@ impl Default for LensConfig {
 pub struct ParticleLayerConfig<L: LayerDefaults> {
     /// Part on or off. Default true.
     pub enabled: bool,
-    /// Number of particles, 0..=1000000. Default 200 (cornea), 6 (retina).
+    /// Number of particles, 0..=1000000. Default 200 (cornea), 30 (retina).
     pub particles: u32,
-    /// Mean particle radius in mm, 0.0005..=2. Default 0.02 (cornea), 0.12 (retina).
+    /// Mean particle radius in mm, 0.0005..=2. Default 0.02 (cornea), 0.05 (retina).
     pub radius_mm: f64,
-    /// Particle transmittance, 0..=1. Default 0.3 (cornea), 0.5 (retina).
+    /// Amplitude transmittance of a particle, 0..=1. Default 0.3 (cornea), 0.6 (retina).
     pub transmittance: f64,
     /// Radius of the disc the particles are scattered over, in mm, 0.1..=10. Default 4.8.
     pub extent_mm: f64,
@@ -267,7 +267,7 @@ impl LayerDefaults for CorneaLayer {
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct RetinaLayer;
 impl LayerDefaults for RetinaLayer {
-    const DEFAULTS: (u32, f64, f64) = (6, 0.12, 0.5);
+    const DEFAULTS: (u32, f64, f64) = (30, 0.05, 0.6);
 }
 
 /// The cornea's particle layer.
@@ -299,7 +299,7 @@ pub struct VitreousConfig {
     pub particles: u32,
     /// Mean particle radius in mm, 0.0005..=2. Default 0.03.
     pub radius_mm: f64,
-    /// Particle transmittance, 0..=1. Default 0.3.
+    /// Amplitude transmittance of a particle, 0..=1. Default 0.7.
     pub transmittance: f64,
     /// Depth of the body's centre behind the pupil in mm, 5..=25. Default 12.
     pub centre_depth_mm: f64,
@@ -321,7 +321,7 @@ impl Default for VitreousConfig {
             enabled: true,
             particles: 100,
             radius_mm: 0.03,
-            transmittance: 0.3,
+            transmittance: 0.7,
             centre_depth_mm: 12.0,
             radius_body_mm: 8.0,
             saccade_rate_hz: 1.5,
