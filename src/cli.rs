@@ -37,6 +37,8 @@ enum Command {
     Simulate(SimulateArgs),
     /// A time series of the eye's PSFs: psf_NNNN.exr (+ .png previews), state.csv, run.json.
     Psf(PsfArgs),
+    /// Ray-cast a scene (a TOML file or the built-in `demo`) in HDR: frame_NNNN.exr and .png.
+    Render(RenderArgs),
     /// Print each part's share of the light scattered out of the diffraction core.
     ScatterBudget(BudgetArgs),
     /// The main job on embedded defaults (today: 2 s of the default eye's PSFs at 24 fps into out/demo).
@@ -90,6 +92,24 @@ struct PsfArgs {
     /// Also write each frame's aperture transmission as aperture_NNNN.png (16-bit grey).
     #[arg(long)]
     save_aperture: bool,
+    /// Output folder (created; must be empty unless --force).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Overwrite files in a non-empty output folder.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Scene file (TOML) or `demo` for the built-in night street.
+    #[arg(long, value_name = "FILE|demo", default_value = "demo")]
+    scene: String,
+    /// Write the frames without glare (the only mode until the composition stage exists).
+    #[arg(long)]
+    no_glare: bool,
     /// Output folder (created; must be empty unless --force).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -173,6 +193,23 @@ fn run(cli: Cli) -> Result<(), Error> {
                 quiet: args.run.quiet,
             };
             psf_series(&config, frames, &args.out, args.force, options)
+        }
+        Some(Command::Render(args)) => {
+            let (config, frames) = resolve(&args.run)?;
+            if !args.no_glare {
+                return Err(Error::Usage(
+                    "render: the glare composition stage is not built yet: pass --no-glare".into(),
+                ));
+            }
+            let scene = crate::scene::Scene::load(&args.scene)?;
+            render_series(
+                &config,
+                scene,
+                frames,
+                &args.out,
+                args.force,
+                args.run.quiet,
+            )
         }
         Some(Command::ScatterBudget(args)) => {
             let config = match &args.config {
@@ -378,6 +415,96 @@ pub fn psf_series(
             frames - 1
         );
         for path in [&csv_path, &png_path, &json_path] {
+            println!("  {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// Renders `frames` frames of `scene` seen by the eye into `out`: frame_NNNN.exr (HDR, cd/m²) and .png,
+/// state.csv, state.png, run.json. In eye mode the eye starts adapted to the scene's log-average luminance.
+pub fn render_series(
+    config: &Config,
+    scene: crate::scene::Scene,
+    frames: u64,
+    out: &Path,
+    force: bool,
+    quiet: bool,
+) -> Result<(), Error> {
+    use crate::image_io::{hdr_exr_bytes, png_rgb8, quick_tone_map};
+    use crate::render::{HdrImage, RenderTarget, Renderer};
+    let renderer = Renderer::new(scene);
+    let mut config = config.clone();
+    if renderer.scene.camera.eye_mode {
+        // Start adapted to the scene: a quarter-size pinhole preview of frame 0.
+        let mut preview_camera = renderer.scene.camera.clone();
+        preview_camera.width = (preview_camera.width / 4).max(1);
+        preview_camera.height = (preview_camera.height / 4).max(1);
+        preview_camera.lens_samples = 1;
+        let view = crate::camera::CameraView::at(&preview_camera, 0.0, Some(0.0), None);
+        let mut preview = HdrImage::new(1, 1);
+        renderer.render(&view, config.run.seed, 0, &mut preview);
+        config.adaptation.luminance_cd_m2 = preview.log_average_luminance().clamp(1e-6, 1e9);
+    }
+    let mut sim = Simulation::new(&config);
+    if renderer.scene.camera.eye_mode {
+        // The camera, not a schedule, drives the adaptation input.
+        sim.world
+            .remove_resource::<crate::systems::LuminanceSchedule>();
+    }
+    let (w, h) = (
+        renderer.scene.camera.width as usize,
+        renderer.scene.camera.height as usize,
+    );
+    sim.world.insert_resource(RenderTarget {
+        renderer,
+        image: HdrImage::new(w, h),
+        view: None,
+        seed: config.run.seed,
+        renders: 0,
+    });
+    prepare_output_dir(out, force)?;
+    let mut states = Vec::with_capacity(frames as usize);
+    for frame in 0..frames {
+        let state = sim.step().clone();
+        let target = sim.world.resource::<RenderTarget>();
+        let exr_path = out.join(format!("frame_{frame:04}.exr"));
+        let png_path = out.join(format!("frame_{frame:04}.png"));
+        write_atomic(
+            &exr_path,
+            &hdr_exr_bytes(&target.image, frame, state.time_s, &exr_path)?,
+        )?;
+        let png = png_rgb8(w as u32, h as u32, quick_tone_map(&target.image), &png_path)?;
+        write_atomic(&png_path, &png)?;
+        states.push(state);
+    }
+    let csv_path = out.join("state.csv");
+    write_atomic(&csv_path, to_csv(&states).as_bytes())?;
+    let plot_path = out.join("state.png");
+    write_atomic(&plot_path, &state_plot_png(&states, &plot_path)?)?;
+    let json_path = out.join("run.json");
+    let mut record: serde_json::Value =
+        serde_json::from_str(&run_json("render", &config, frames)).expect("run.json is JSON");
+    let target = sim.world.resource::<RenderTarget>();
+    record["camera"] =
+        serde_json::to_value(&target.renderer.scene.camera).expect("camera serialises");
+    record["triangles"] = serde_json::json!(target.renderer.scene.triangles.len());
+    write_atomic(
+        &json_path,
+        (serde_json::to_string_pretty(&record).expect("JSON") + "\n").as_bytes(),
+    )?;
+    if !quiet {
+        println!(
+            "rendered {frames} frames ({} ray-cast, the rest reused an unchanged view), {w} x {h}, {} triangles",
+            target.renders,
+            target.renderer.scene.triangles.len()
+        );
+        println!(
+            "  {}/frame_0000.exr .. frame_{:04}.exr (+ .png)",
+            out.display(),
+            frames - 1
+        );
+        for path in [&csv_path, &plot_path, &json_path] {
             println!("  {}", path.display());
         }
     }

@@ -301,3 +301,66 @@ pub fn resample_square(src: &[f32], w: usize, n: usize) -> Vec<f32> {
     }
     out
 }
+
+/// Encodes an HDR RGB image (cd/m²) as a float32 EXR with frame attributes, in memory.
+pub fn hdr_exr_bytes(
+    image: &crate::render::HdrImage,
+    frame: u64,
+    time_s: f64,
+    path: &Path,
+) -> Result<Vec<u8>, Error> {
+    let plane = |c: usize| image.rgb.iter().map(|p| p[c]).collect::<Vec<f32>>();
+    let list: smallvec::SmallVec<[AnyChannel<FlatSamples>; 4]> = ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| AnyChannel::new(*name, FlatSamples::F32(plane(c))))
+        .collect();
+    let mut attributes = LayerAttributes::named("frame");
+    attributes.other.insert(
+        Text::from("frame"),
+        AttributeValue::I32(frame.min(i32::MAX as u64) as i32),
+    );
+    attributes
+        .other
+        .insert(Text::from("timeSeconds"), AttributeValue::F64(time_s));
+    attributes.other.insert(
+        Text::from("units"),
+        AttributeValue::Text(Text::from("cd/m2 (linear Rec.709)")),
+    );
+    let layer = Layer::new(
+        (image.width, image.height),
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    let mut bytes = Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| Error::Encode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes).ok_or_else(|| Error::Encode {
+        path: path.to_path_buf(),
+        message: "unexpected EXR header layout".into(),
+    })?;
+    Ok(bytes)
+}
+
+/// A quick display mapping of an HDR image: exposure so the log-average luminance maps to 0.18, then
+/// x/(1 + x) per channel and sRGB encoding.
+pub fn quick_tone_map(image: &crate::render::HdrImage) -> Vec<u8> {
+    let scale = (0.18 / image.log_average_luminance()) as f32;
+    image
+        .rgb
+        .iter()
+        .flat_map(|p| {
+            p.map(|v| {
+                let x = (v * scale).max(0.0);
+                (srgb_encode(x / (1.0 + x)) * 255.0).round() as u8
+            })
+        })
+        .collect()
+}

@@ -22,11 +22,14 @@
 #![warn(missing_docs)]
 
 pub mod aperture;
+pub mod bvh;
+pub mod camera;
 pub mod chromatic;
 pub mod cli;
 pub mod components;
 pub mod config;
 pub mod czt;
+pub mod demo_scene;
 pub mod error;
 pub mod eye;
 pub mod fft2;
@@ -36,8 +39,10 @@ pub mod noise;
 pub mod params;
 pub mod plot;
 pub mod psf;
+pub mod render;
 pub mod resources;
 pub mod scatter;
+pub mod scene;
 pub mod schedule;
 pub mod spectrum;
 pub mod state;

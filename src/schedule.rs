@@ -77,6 +77,11 @@ pub fn build_schedule() -> Schedule {
             .in_set(Stage::Psf)
             .run_if(resource_exists::<crate::psf::Optics>),
     );
+    schedule.add_systems(
+        cast_rays
+            .in_set(Stage::Camera)
+            .run_if(resource_exists::<crate::render::RenderTarget>),
+    );
     schedule.add_systems(record_state.in_set(Stage::Export));
     schedule
 }

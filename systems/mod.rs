@@ -2,6 +2,7 @@
 //! They are ordered once, in [`crate::schedule::build_schedule`].
 
 pub mod attach_eyelashes;
+pub mod cast_rays;
 pub mod compute_psf;
 pub mod draw_static_parts;
 pub mod drift_vitreous;
@@ -16,6 +17,7 @@ pub mod step_pupil;
 pub mod tick_clock;
 
 pub use attach_eyelashes::attach_eyelashes;
+pub use cast_rays::cast_rays;
 pub use compute_psf::compute_psf;
 pub use draw_static_parts::draw_static_parts;
 pub use drift_vitreous::drift_vitreous;

@@ -1,0 +1,393 @@
+//! Triangles, rays and a bounding volume hierarchy for closest-hit and any-hit queries, with the
+//! brute-force oracle beside it.
+//!
+//! - Ray–triangle: Möller & Trumbore 1997 in f32, accepting hits with t in (t_min, t_max). Secondary rays
+//!   pass the triangle they leave as `ignore`, so a shadow ray never re-hits its own triangle whatever the
+//!   rounding (no acne), and start a relative epsilon off the surface.
+//! - BVH: binned surface-area heuristic (Wald 2007): 16 bins per axis over the centroid bounds, split where
+//!   C = A_left·N_left + A_right·N_right is least, leaves of at most 4 triangles (or when splitting does not
+//!   pay). Nodes are flattened depth-first; traversal visits the nearer child first with a fixed stack.
+//! - Oracle: [`brute_force_closest`] tests every triangle.
+
+use glam::Vec3;
+
+/// A ray: origin and direction (not necessarily unit), in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Origin, m.
+    pub origin: Vec3,
+    /// Direction.
+    pub dir: Vec3,
+}
+
+/// A triangle with its material index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triangle {
+    /// Vertices, m.
+    pub v: [Vec3; 3],
+    /// Index into the scene's materials.
+    pub material: u32,
+}
+
+impl Triangle {
+    /// Unit geometric normal (right-handed winding v0 → v1 → v2).
+    pub fn normal(&self) -> Vec3 {
+        (self.v[1] - self.v[0])
+            .cross(self.v[2] - self.v[0])
+            .normalize_or_zero()
+    }
+
+    /// Centroid.
+    pub fn centroid(&self) -> Vec3 {
+        (self.v[0] + self.v[1] + self.v[2]) / 3.0
+    }
+}
+
+/// A closest hit: distance along the ray (in units of |dir|), triangle index, barycentrics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter t.
+    pub t: f32,
+    /// Triangle index.
+    pub triangle: u32,
+    /// Barycentric coordinates (u, v) of the hit.
+    pub uv: (f32, f32),
+}
+
+/// Möller–Trumbore: the ray parameter of the hit with `tri`, if any, in (t_min, t_max).
+#[inline]
+pub fn intersect(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+    let e1 = tri.v[1] - tri.v[0];
+    let e2 = tri.v[2] - tri.v[0];
+    let p = ray.dir.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = ray.origin - tri.v[0];
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = ray.dir.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t > t_min && t < t_max).then_some((t, u, v))
+}
+
+/// The oracle: the closest hit over all triangles (skipping `ignore`).
+pub fn brute_force_closest(tris: &[Triangle], ray: &Ray, t_max: f32, ignore: u32) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
+    for (i, tri) in tris.iter().enumerate() {
+        if i as u32 == ignore {
+            continue;
+        }
+        let limit = best.map_or(t_max, |h| h.t);
+        if let Some((t, u, v)) = intersect(ray, tri, 0.0, limit) {
+            best = Some(Hit {
+                t,
+                triangle: i as u32,
+                uv: (u, v),
+            });
+        }
+    }
+    best
+}
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Minimum corner.
+    pub min: Vec3,
+    /// Maximum corner.
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box.
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    /// Grows to include `p`.
+    pub fn grow(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    /// Union with another box.
+    pub fn union(&self, o: &Aabb) -> Aabb {
+        Aabb {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    /// Surface area (0 for an empty box).
+    pub fn area(&self) -> f32 {
+        let d = (self.max - self.min).max(Vec3::ZERO);
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+
+    /// Slab test: entry distance if the ray meets the box within (0, t_max).
+    #[inline]
+    pub fn hit(&self, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
+        let t0 = (self.min - origin) * inv_dir;
+        let t1 = (self.max - origin) * inv_dir;
+        let near = t0.min(t1).max_element().max(0.0);
+        let far = t0.max(t1).min_element().min(t_max);
+        (near <= far).then_some(near)
+    }
+}
+
+/// A flattened BVH node: a leaf holds `count` triangles from `first`; an inner node's left child follows it
+/// and its right child is at `first`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node {
+    /// Bounds.
+    pub bounds: Aabb,
+    /// Leaf: first triangle index; inner: right child index.
+    pub first: u32,
+    /// Triangles in a leaf; 0 for an inner node.
+    pub count: u32,
+}
+
+/// A BVH over a triangle list (the triangles are reordered into leaf order).
+#[derive(Clone, Debug)]
+pub struct Bvh {
+    /// Nodes, root first.
+    pub nodes: Vec<Node>,
+    /// Triangles in leaf order.
+    pub triangles: Vec<Triangle>,
+    /// Original index of each reordered triangle.
+    pub original: Vec<u32>,
+}
+
+const BINS: usize = 16;
+const LEAF_MAX: usize = 4;
+
+impl Bvh {
+    /// Builds a binned-SAH BVH.
+    pub fn build(triangles: Vec<Triangle>) -> Self {
+        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
+        let centroids: Vec<Vec3> = triangles.iter().map(Triangle::centroid).collect();
+        let bounds: Vec<Aabb> = triangles
+            .iter()
+            .map(|t| {
+                let mut b = Aabb::EMPTY;
+                t.v.iter().for_each(|&p| b.grow(p));
+                b
+            })
+            .collect();
+        let mut nodes = Vec::with_capacity(2 * triangles.len().max(1));
+        build_node(&mut nodes, &mut order, 0, &centroids, &bounds);
+        let reordered = order.iter().map(|&i| triangles[i as usize]).collect();
+        Self {
+            nodes,
+            triangles: reordered,
+            original: order,
+        }
+    }
+
+    /// The closest hit in (0, t_max), skipping reordered triangle `ignore` (use `u32::MAX` for none).
+    pub fn closest(&self, ray: &Ray, t_max: f32, ignore: u32) -> Option<Hit> {
+        if self.triangles.is_empty() {
+            return None;
+        }
+        let inv = ray.dir.recip();
+        let mut best: Option<Hit> = None;
+        let mut limit = t_max;
+        self.nodes[0].bounds.hit(ray.origin, inv, limit)?;
+        // Far children wait on the stack with their entry distance.
+        let mut stack = [(0u32, 0f32); 64];
+        let mut top = 0usize;
+        let mut node = 0u32;
+        loop {
+            let n = &self.nodes[node as usize];
+            if n.count > 0 {
+                for i in n.first..n.first + n.count {
+                    if i == ignore {
+                        continue;
+                    }
+                    if let Some((t, u, v)) = intersect(ray, &self.triangles[i as usize], 0.0, limit)
+                    {
+                        limit = t;
+                        best = Some(Hit {
+                            t,
+                            triangle: i,
+                            uv: (u, v),
+                        });
+                    }
+                }
+            } else {
+                let (l, r) = (node + 1, n.first);
+                let hl = self.nodes[l as usize].bounds.hit(ray.origin, inv, limit);
+                let hr = self.nodes[r as usize].bounds.hit(ray.origin, inv, limit);
+                match (hl, hr) {
+                    (Some(a), Some(b)) => {
+                        let ((near, _), far) = if a <= b {
+                            ((l, a), (r, b))
+                        } else {
+                            ((r, b), (l, a))
+                        };
+                        stack[top] = far;
+                        top += 1;
+                        node = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node = l;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node = r;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Pop the next far child that the closest hit so far does not already beat.
+            loop {
+                if top == 0 {
+                    return best;
+                }
+                top -= 1;
+                let (candidate, entry) = stack[top];
+                if entry <= limit {
+                    node = candidate;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Whether anything blocks the ray in (0, t_max), skipping reordered triangle `ignore`.
+    pub fn occluded(&self, ray: &Ray, t_max: f32, ignore: u32) -> bool {
+        if self.triangles.is_empty() {
+            return false;
+        }
+        let inv = ray.dir.recip();
+        let mut stack = [0u32; 64];
+        let mut top = 1usize;
+        while top > 0 {
+            top -= 1;
+            let node = stack[top];
+            let n = &self.nodes[node as usize];
+            if n.bounds.hit(ray.origin, inv, t_max).is_none() {
+                continue;
+            }
+            if n.count > 0 {
+                for i in n.first..n.first + n.count {
+                    if i != ignore
+                        && intersect(ray, &self.triangles[i as usize], 0.0, t_max).is_some()
+                    {
+                        return true;
+                    }
+                }
+            } else {
+                stack[top] = node + 1;
+                stack[top + 1] = n.first;
+                top += 2;
+            }
+        }
+        false
+    }
+}
+
+fn build_node(
+    nodes: &mut Vec<Node>,
+    order: &mut [u32],
+    offset: u32,
+    centroids: &[Vec3],
+    bounds: &[Aabb],
+) -> u32 {
+    let index = nodes.len() as u32;
+    let mut b = Aabb::EMPTY;
+    let mut cb = Aabb::EMPTY;
+    for &i in order.iter() {
+        b = b.union(&bounds[i as usize]);
+        cb.grow(centroids[i as usize]);
+    }
+    nodes.push(Node {
+        bounds: b,
+        first: offset,
+        count: order.len() as u32,
+    });
+    if order.len() <= LEAF_MAX {
+        return index;
+    }
+    // Binned SAH over the widest useful axes.
+    let extent = cb.max - cb.min;
+    let mut best = (f32::INFINITY, 0usize, 0usize);
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let mut bins = [(Aabb::EMPTY, 0usize); BINS];
+        let scale = BINS as f32 / extent[axis];
+        for &i in order.iter() {
+            let k = (((centroids[i as usize][axis] - cb.min[axis]) * scale) as usize).min(BINS - 1);
+            bins[k].0 = bins[k].0.union(&bounds[i as usize]);
+            bins[k].1 += 1;
+        }
+        // Sweep: cost of splitting after bin k.
+        let mut right_area = [0f32; BINS];
+        let mut right_count = [0usize; BINS];
+        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        for k in (1..BINS).rev() {
+            acc = acc.union(&bins[k].0);
+            cnt += bins[k].1;
+            right_area[k] = acc.area();
+            right_count[k] = cnt;
+        }
+        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        for k in 0..BINS - 1 {
+            acc = acc.union(&bins[k].0);
+            cnt += bins[k].1;
+            if cnt == 0 || right_count[k + 1] == 0 {
+                continue;
+            }
+            let cost = acc.area() * cnt as f32 + right_area[k + 1] * right_count[k + 1] as f32;
+            if cost < best.0 {
+                best = (cost, axis, k);
+            }
+        }
+    }
+    let leaf_cost = b.area() * order.len() as f32;
+    let (cost, axis, split) = best;
+    let mid = if cost.is_finite() && cost < leaf_cost {
+        let scale = BINS as f32 / extent[axis];
+        let key = |i: &u32| {
+            (((centroids[*i as usize][axis] - cb.min[axis]) * scale) as usize).min(BINS - 1)
+                <= split
+        };
+        partition(order, key)
+    } else if order.len() > 4 * LEAF_MAX || cost.is_infinite() {
+        // Degenerate centroids or no profitable split for a big node: split in the middle of the list.
+        order.len() / 2
+    } else {
+        return index;
+    };
+    let (left, right) = order.split_at_mut(mid);
+    build_node(nodes, left, offset, centroids, bounds);
+    let right_index = build_node(nodes, right, offset + mid as u32, centroids, bounds);
+    nodes[index as usize].first = right_index;
+    nodes[index as usize].count = 0;
+    index
+}
+
+fn partition(order: &mut [u32], key: impl Fn(&u32) -> bool) -> usize {
+    let mut i = 0;
+    for j in 0..order.len() {
+        if key(&order[j]) {
+            order.swap(i, j);
+            i += 1;
+        }
+    }
+    i
+}

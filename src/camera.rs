@@ -1,0 +1,190 @@
+//! The lectures' camera model with a thin lens (MODEL.md §1; Cook, Porter & Carpenter 1984).
+//!
+//! Extrinsic: eye e, view point p, up u; basis w = (p − e)/|p − e|, x̂ = w × u normalised, ŷ = x̂ × w.
+//! Intrinsic: vertical field of view φ, resolution W × H. The ray through image point (s, t) in [−1, 1]²
+//! (s right, t up) has direction w + s·tan(φ/2)·(W/H)·x̂ + t·tan(φ/2)·ŷ. Pixel (i, j) (j down) is
+//! s = 2(i + ξ₁)/W − 1, t = 1 − 2(j + ξ₂)/H with jitter ξ in [0, 1)² (½ for pixel centres).
+//!
+//! Thin lens: the camera constant d and focus distance z_d give 1/f = 1/z_d + 1/d. A lens sample o on the
+//! disc of diameter ℓ (concentric mapping of a stratified square sample) starts the ray at e + o and aims it
+//! at the pinhole ray's point on the plane of focus (distance z_d along w). A point at depth z blurs into a
+//! disc of diameter C = ℓ|z − z_d|/z on the plane of focus: C·H/(2 z_d tan(φ/2)) pixels, i.e. the
+//! image-plane circle of confusion δ = |z_d/z − 1|·fℓ/(z_d − f).
+//!
+//! The lectures' variant: the eye point itself is displaced by o in a disc of diameter δ∞ = fℓ/(z_d − f),
+//! each displaced camera sheared so the plane of focus maps to the same pixels (the same aim as above),
+//! images averaged. By the same similar triangles its blur on the plane of focus is δ∞|z − z_d|/z, i.e.
+//! δ∞|z − z_d|/z · H/(2 z_d tan(φ/2)) pixels: the thin-lens blur scaled by δ∞/ℓ = f/(z_d − f).
+//! (MODEL.md quotes δ_model = (z_d/z)·δ for this variant; the geometry as described gives the formula
+//! above, which the tests check.)
+
+use glam::Vec3;
+
+use crate::bvh::Ray;
+use crate::scene::{CameraConfig, LensModel};
+
+/// The camera for one frame (keyframes resolved, eye mode applied).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraView {
+    /// Eye point, m.
+    pub eye: Vec3,
+    /// Forward unit vector w.
+    pub w: Vec3,
+    /// Right unit vector.
+    pub right: Vec3,
+    /// Up unit vector.
+    pub up: Vec3,
+    /// tan(φ/2).
+    pub tan_half: f32,
+    /// W / H.
+    pub aspect: f32,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Aperture diameter ℓ, m.
+    pub aperture_m: f32,
+    /// Focus distance z_d, m.
+    pub focus_m: f32,
+    /// Camera constant d, m.
+    pub constant_m: f32,
+    /// Samples per pixel.
+    pub samples: u32,
+    /// Depth-of-field model.
+    pub model: LensModel,
+}
+
+impl CameraView {
+    /// The view of `camera` at time `t_s`, with an aperture override in mm (eye mode) and a camera
+    /// constant override in mm.
+    pub fn at(
+        camera: &CameraConfig,
+        t_s: f64,
+        aperture_mm: Option<f32>,
+        constant_mm: Option<f32>,
+    ) -> Self {
+        let (eye, look) = interpolate(camera, t_s);
+        let w = (look - eye).normalize();
+        let right = w.cross(Vec3::from(camera.up)).normalize();
+        let up = right.cross(w);
+        Self {
+            eye,
+            w,
+            right,
+            up,
+            tan_half: (camera.vfov_deg.to_radians() * 0.5).tan(),
+            aspect: camera.width as f32 / camera.height as f32,
+            width: camera.width,
+            height: camera.height,
+            aperture_m: aperture_mm.unwrap_or(camera.aperture_mm) * 1e-3,
+            focus_m: camera.focus_distance_m,
+            constant_m: constant_mm.unwrap_or(camera.camera_constant_mm) * 1e-3,
+            samples: camera.lens_samples,
+            model: camera.lens_model,
+        }
+    }
+
+    /// Focal length f from 1/f = 1/z_d + 1/d, m.
+    pub fn focal_length_m(&self) -> f32 {
+        1.0 / (1.0 / self.focus_m + 1.0 / self.constant_m)
+    }
+
+    /// δ∞ = fℓ/(z_d − f), m: the lecture model's eye-displacement disc.
+    pub fn delta_infinity_m(&self) -> f32 {
+        let f = self.focal_length_m();
+        f * self.aperture_m / (self.focus_m - f)
+    }
+
+    /// Pinhole direction (not normalised, forward component 1) for continuous pixel coordinates (x, y),
+    /// x right and y down in pixels.
+    pub fn direction(&self, x: f32, y: f32) -> Vec3 {
+        let s = 2.0 * x / self.width as f32 - 1.0;
+        let t = 1.0 - 2.0 * y / self.height as f32;
+        self.w + s * self.tan_half * self.aspect * self.right + t * self.tan_half * self.up
+    }
+
+    /// The ray for pixel position (x, y) and lens sample `lens` in the unit disc.
+    pub fn ray(&self, x: f32, y: f32, lens: (f32, f32)) -> Ray {
+        let dir = self.direction(x, y);
+        if self.aperture_m <= 0.0 {
+            return Ray {
+                origin: self.eye,
+                dir,
+            };
+        }
+        let radius = 0.5
+            * match self.model {
+                LensModel::ThinLens => self.aperture_m,
+                LensModel::Lecture => self.delta_infinity_m(),
+            };
+        let origin = self.eye + radius * (lens.0 * self.right + lens.1 * self.up);
+        // The pinhole ray's point on the plane of focus (dir has forward component 1).
+        let focus = self.eye + dir * self.focus_m;
+        Ray {
+            origin,
+            dir: focus - origin,
+        }
+    }
+
+    /// Pixel coordinates (x right, y down) of a world point, if in front of the camera.
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
+        let d = p - self.eye;
+        let z = d.dot(self.w);
+        if z <= 0.0 {
+            return None;
+        }
+        let s = d.dot(self.right) / (z * self.tan_half * self.aspect);
+        let t = d.dot(self.up) / (z * self.tan_half);
+        Some((
+            (s + 1.0) * 0.5 * self.width as f32,
+            (1.0 - t) * 0.5 * self.height as f32,
+        ))
+    }
+
+    /// The expected blur diameter in pixels of a point at depth `z_m` for this camera's lens model.
+    pub fn blur_px(&self, z_m: f32) -> f32 {
+        let diameter = match self.model {
+            LensModel::ThinLens => self.aperture_m,
+            LensModel::Lecture => self.delta_infinity_m(),
+        };
+        diameter * (z_m - self.focus_m).abs() / z_m * self.height as f32
+            / (2.0 * self.focus_m * self.tan_half)
+    }
+}
+
+fn interpolate(camera: &CameraConfig, t_s: f64) -> (Vec3, Vec3) {
+    let keys = &camera.keyframes;
+    if keys.is_empty() {
+        return (Vec3::from(camera.eye), Vec3::from(camera.look_at));
+    }
+    let at = |k: &crate::scene::Keyframe| (Vec3::from(k.eye), Vec3::from(k.look_at));
+    if t_s <= keys[0].time_s {
+        return at(&keys[0]);
+    }
+    for pair in keys.windows(2) {
+        if t_s <= pair[1].time_s {
+            let span = (pair[1].time_s - pair[0].time_s).max(1e-12);
+            let f = ((t_s - pair[0].time_s) / span) as f32;
+            let (a, b) = (at(&pair[0]), at(&pair[1]));
+            return (a.0.lerp(b.0, f), a.1.lerp(b.1, f));
+        }
+    }
+    at(keys.last().expect("non-empty"))
+}
+
+/// Shirley & Chiu's concentric mapping of the unit square to the unit disc.
+pub fn concentric_disc(u: f32, v: f32) -> (f32, f32) {
+    let (a, b) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return (0.0, 0.0);
+    }
+    let (r, phi) = if a.abs() > b.abs() {
+        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    } else {
+        (
+            b,
+            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
+        )
+    };
+    (r * phi.cos(), r * phi.sin())
+}

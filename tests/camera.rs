@@ -1,0 +1,448 @@
+//! The ray-cast camera: intersection and BVH against brute force, projection, pinhole, depth of field
+//! against the circle-of-confusion formulas, and scene-file errors.
+
+use eyeglare::bvh::{Bvh, Ray, Triangle, brute_force_closest, intersect};
+use eyeglare::camera::CameraView;
+use eyeglare::render::{HdrImage, Renderer};
+use eyeglare::scene::{CameraConfig, LensModel, Material, Scene, Sky};
+use glam::Vec3;
+use proptest::prelude::*;
+
+fn lcg(seed: &mut u64) -> f32 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 40) as f32) / (1u64 << 24) as f32
+}
+
+fn random_triangles(n: usize, seed: u64) -> Vec<Triangle> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            let c = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 10.0 - 5.0;
+            let mut v = || c + (Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) - 0.5) * 2.0;
+            Triangle {
+                v: [v(), v(), v()],
+                material: 0,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn moller_trumbore_agrees_with_a_plane_and_barycentric_test() {
+    // Independent oracle: intersect the plane, then test the point's barycentric signs.
+    let tris = random_triangles(200, 1);
+    let mut s = 99u64;
+    let mut checked = 0;
+    for _ in 0..20000 {
+        let o = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 16.0 - 8.0;
+        let d = (Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) - 0.5).normalize();
+        let tri = &tris[(lcg(&mut s) * 199.0) as usize];
+        let n = (tri.v[1] - tri.v[0]).cross(tri.v[2] - tri.v[0]);
+        let denom = n.dot(d);
+        let expected = if denom.abs() < 1e-9 {
+            None
+        } else {
+            let t = n.dot(tri.v[0] - o) / denom;
+            let p = o + d * t;
+            let inside = (0..3).all(|k| {
+                let (a, b) = (tri.v[k], tri.v[(k + 1) % 3]);
+                (b - a).cross(p - a).dot(n) >= 0.0
+            });
+            (t > 0.0 && inside).then_some(t)
+        };
+        let got = intersect(&Ray { origin: o, dir: d }, tri, 0.0, f32::INFINITY).map(|h| h.0);
+        match (expected, got) {
+            (Some(a), Some(b)) => assert!((a - b).abs() < 1e-3 * (1.0 + a.abs()), "t {a} vs {b}"),
+            (None, None) => {}
+            // Rays grazing an edge may fall either way within rounding.
+            (a, b) => {
+                let t = a.or(b).unwrap();
+                let p = o + d * t;
+                let near_edge = (0..3).any(|k| {
+                    let (a, b) = (tri.v[k], tri.v[(k + 1) % 3]);
+                    (b - a).cross(p - a).length() / (b - a).length() < 1e-3
+                });
+                assert!(near_edge, "disagreement away from an edge: {a:?} vs {b:?}");
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 20000);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn bvh_finds_exactly_the_brute_force_closest_hits(seed in 0u64..1_000_000, n in 1usize..400) {
+        let tris = random_triangles(n, seed);
+        let bvh = Bvh::build(tris.clone());
+        let mut s = seed ^ 0xABCD;
+        for _ in 0..200 {
+            let o = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 20.0 - 10.0;
+            let d = (Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) - 0.5).normalize();
+            let ray = Ray { origin: o, dir: d };
+            let fast = bvh.closest(&ray, f32::INFINITY, u32::MAX);
+            let slow = brute_force_closest(&tris, &ray, f32::INFINITY, u32::MAX);
+            match (fast, slow) {
+                (Some(a), Some(b)) => {
+                    prop_assert!((a.t - b.t).abs() <= 1e-6 * (1.0 + b.t), "t {} vs {}", a.t, b.t);
+                    prop_assert_eq!(bvh.original[a.triangle as usize] == b.triangle || a.t == b.t, true);
+                }
+                (None, None) => {}
+                (a, b) => prop_assert!(false, "bvh {:?} vs brute force {:?}", a, b),
+            }
+            prop_assert_eq!(bvh.occluded(&ray, f32::INFINITY, u32::MAX), slow.is_some());
+        }
+    }
+
+    #[test]
+    fn rays_leaving_a_hit_do_not_rehit_their_triangle(seed in 0u64..1_000_000) {
+        let tris = random_triangles(50, seed);
+        let bvh = Bvh::build(tris);
+        let mut s = seed ^ 77;
+        for _ in 0..200 {
+            let o = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 20.0 - 10.0;
+            let d = (Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) - 0.5).normalize();
+            if let Some(hit) = bvh.closest(&Ray { origin: o, dir: d }, f32::INFINITY, u32::MAX) {
+                let p = o + d * hit.t;
+                let n = bvh.triangles[hit.triangle as usize].normal();
+                // Leave on the side the ray came from, in random directions.
+                let side = if n.dot(d) > 0.0 { -n } else { n };
+                let mut out = (Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) - 0.5).normalize();
+                if out.dot(side) < 0.0 { out = -out; }
+                let again = bvh.closest(&Ray { origin: p, dir: out }, f32::INFINITY, hit.triangle);
+                prop_assert!(again.is_none_or(|h| h.triangle != hit.triangle));
+            }
+        }
+    }
+}
+
+/// A black scene with one emissive square of side `side` m facing +z at `centre`.
+fn emitter_scene(centre: Vec3, side: f32, camera: CameraConfig) -> Scene {
+    let h = side / 2.0;
+    let c = |x: f32, y: f32| centre + Vec3::new(x, y, 0.0);
+    let triangles = vec![
+        Triangle {
+            v: [c(-h, -h), c(h, -h), c(h, h)],
+            material: 0,
+        },
+        Triangle {
+            v: [c(-h, -h), c(h, h), c(-h, h)],
+            material: 0,
+        },
+    ];
+    Scene {
+        triangles,
+        materials: vec![Material {
+            kd: Vec3::ZERO,
+            ke: Vec3::splat(1000.0),
+        }],
+        lights: vec![],
+        sky: Sky {
+            radiance_cd_m2: 0.0,
+            colour: [1.0, 1.0, 1.0],
+        },
+        camera,
+    }
+}
+
+fn camera(size: u32, aperture_mm: f32, samples: u32, model: LensModel) -> CameraConfig {
+    CameraConfig {
+        eye: [0.0, 0.0, 0.0],
+        look_at: [0.0, 0.0, -1.0],
+        up: [0.0, 1.0, 0.0],
+        vfov_deg: 30.0,
+        width: size,
+        height: size,
+        camera_constant_mm: 1000.0,
+        aperture_mm,
+        focus_distance_m: 2.0,
+        lens_samples: samples,
+        lens_model: model,
+        eye_mode: false,
+        keyframes: vec![],
+    }
+}
+
+fn render(scene: Scene) -> (HdrImage, CameraView) {
+    let view = CameraView::at(&scene.camera, 0.0, None, None);
+    let renderer = Renderer::new(scene);
+    let mut image = HdrImage::new(1, 1);
+    renderer.render(&view, 1, 0, &mut image);
+    (image, view)
+}
+
+/// Centroid and second central moment Σ w r² / Σ w of the red channel, pixels.
+fn moments(image: &HdrImage) -> (f32, f32, f32) {
+    let (mut w, mut x, mut y) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, p) in image.rgb.iter().enumerate() {
+        let v = f64::from(p[0]);
+        w += v;
+        x += v * ((i % image.width) as f64 + 0.5);
+        y += v * ((i / image.width) as f64 + 0.5);
+    }
+    let (cx, cy) = (x / w, y / w);
+    let m2: f64 = image
+        .rgb
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            f64::from(p[0])
+                * (((i % image.width) as f64 + 0.5 - cx).powi(2)
+                    + ((i / image.width) as f64 + 0.5 - cy).powi(2))
+        })
+        .sum::<f64>()
+        / w;
+    (cx as f32, cy as f32, m2 as f32)
+}
+
+#[test]
+fn a_known_point_projects_to_the_expected_pixel() {
+    // vfov 30°, 128², point at (x, y, −z): pixel = ((x/(z tan 15°) + 1)·64, (1 − y/(z tan 15°))·64).
+    let p = Vec3::new(0.3, -0.2, -3.0);
+    let (image, view) = render(emitter_scene(
+        p,
+        0.05,
+        camera(128, 0.0, 1, LensModel::ThinLens),
+    ));
+    let t = 15f32.to_radians().tan();
+    let expected = (
+        (0.3 / (3.0 * t) + 1.0) * 64.0,
+        (1.0 + 0.2 / (3.0 * t)) * 64.0,
+    );
+    let (cx, cy, _) = moments(&image);
+    assert!(
+        (cx - expected.0).abs() < 0.75 && (cy - expected.1).abs() < 0.75,
+        "lit at ({cx}, {cy}), expected {expected:?}"
+    );
+    let projected = view.project(p).unwrap();
+    assert!((projected.0 - expected.0).abs() < 1e-3 && (projected.1 - expected.1).abs() < 1e-3);
+}
+
+#[test]
+fn a_zero_aperture_is_the_pinhole_image() {
+    let scene = eyeglare::demo_scene::demo();
+    let mut pinhole = scene.camera.clone();
+    pinhole.width = 96;
+    pinhole.height = 54;
+    pinhole.lens_samples = 4;
+    pinhole.aperture_mm = 0.0;
+    let mut thin = pinhole.clone();
+    thin.focus_distance_m = 3.0; // irrelevant without an aperture
+    let mut lecture = thin.clone();
+    lecture.lens_model = LensModel::Lecture;
+    let renderer = Renderer::new(scene);
+    let mut a = HdrImage::new(1, 1);
+    let mut b = HdrImage::new(1, 1);
+    let mut c = HdrImage::new(1, 1);
+    renderer.render(&CameraView::at(&pinhole, 0.0, None, None), 3, 0, &mut a);
+    renderer.render(&CameraView::at(&thin, 0.0, None, None), 3, 0, &mut b);
+    renderer.render(&CameraView::at(&lecture, 0.0, None, None), 3, 0, &mut c);
+    assert!(a == b && b == c);
+}
+
+#[test]
+fn depth_of_field_follows_the_circle_of_confusion() {
+    for model in [LensModel::ThinLens, LensModel::Lecture] {
+        for z in [1.0f32, 4.0, 8.0] {
+            let side = 0.02 * z; // the same few pixels at every depth
+            let (image, view) = render(emitter_scene(
+                Vec3::new(0.0, 0.0, -z),
+                side,
+                camera(160, 200.0, 256, model),
+            ));
+            let (_, _, m2) = moments(&image);
+            // Square emitter of side a px: E[r²] = a²/6; a uniform blur disc of diameter C: C²/8; they add.
+            let a_px = side / (2.0 * z * view.tan_half) * 160.0;
+            let measured = (8.0 * (m2 - a_px * a_px / 6.0 - 1.0 / 6.0)).max(0.0).sqrt();
+            let expected = view.blur_px(z);
+            let err = (measured - expected).abs() / expected;
+            println!(
+                "{model:?} z = {z} m: measured {measured:.2} px, formula {expected:.2} px ({:+.2} %)",
+                100.0 * (measured / expected - 1.0)
+            );
+            assert!(
+                err < 0.05,
+                "{model:?}, z = {z} m: blur {measured:.2} px, formula {expected:.2} px ({:.1} %)",
+                100.0 * err
+            );
+        }
+    }
+    // Sanity of the thin-lens formula itself: δ = |z_d/z − 1| fℓ/(z_d − f) on the image plane at d.
+    let view = CameraView::at(&camera(160, 200.0, 1, LensModel::ThinLens), 0.0, None, None);
+    let (f, l, zd, z) = (view.focal_length_m(), view.aperture_m, view.focus_m, 4.0f32);
+    let delta = (zd / z - 1.0).abs() * f * l / (zd - f);
+    let d_image = f * zd / (zd - f);
+    let px = delta / (2.0 * d_image * view.tan_half) * 160.0;
+    assert!(
+        (px - view.blur_px(z)).abs() < 1e-3 * px,
+        "{px} vs {}",
+        view.blur_px(z)
+    );
+}
+
+fn scene_error(files: &[(&str, &str)], scene: &str) -> String {
+    let dir = std::env::temp_dir().join(format!(
+        "eyeglare-scene-{}-{}",
+        std::process::id(),
+        files.len() + scene.len()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let err = Scene::load(dir.join("scene.toml").to_str().unwrap())
+        .err()
+        .expect("the scene must be refused")
+        .to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    err
+}
+
+#[test]
+fn bad_scene_files_are_refused_naming_file_and_line() {
+    let mesh = "[[mesh]]\npath = \"m.obj\"\n";
+    let cases: &[(&[(&str, &str)], &str, &[&str])] = &[
+        (
+            &[],
+            "[[mesh]]\npath = \"missing.obj\"\n",
+            &["missing.obj", "cannot read"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")],
+            mesh,
+            &["m.obj:4:", "face index \"7\"", "1..=3"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")],
+            mesh,
+            &["m.obj:2:", "\"nan\"", "finite"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv 1 0\n")],
+            mesh,
+            &["m.obj:2:", "2 coordinates"],
+        ),
+        (
+            &[(
+                "m.obj",
+                "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            )],
+            mesh,
+            &["m.obj:1:", "gone.mtl", "cannot load"],
+        ),
+        (
+            &[("m.obj", "\u{0}\u{1}\u{ff}garbage")],
+            mesh,
+            &["m.obj", "no faces"],
+        ),
+        (
+            &[],
+            "[camera]\nvfov_deg = 400.0\n",
+            &["scene.toml", "camera.vfov_deg = 400", "1..=170"],
+        ),
+        (
+            &[],
+            "[camera]\nfocus = 3\n",
+            &["scene.toml:2:", "unknown field `focus`"],
+        ),
+        (
+            &[],
+            "[[light]]\nkind = \"laser\"\nposition = [0, 0, 0]\nintensity_cd = 1\n",
+            &["scene.toml:2:", "unknown variant `laser`"],
+        ),
+        (
+            &[],
+            "[[light]]\nkind = \"point\"\nposition = [0, 0, 0]\nintensity_cd = -5\n",
+            &["light[0]", "-5"],
+        ),
+        (
+            &[],
+            "[camera]\neye = [0, 0, 0]\nlook_at = [0, 0, 0]\n",
+            &["camera.look_at equals camera.eye"],
+        ),
+    ];
+    for (files, scene, fragments) in cases {
+        let err = scene_error(files, scene);
+        for f in *fragments {
+            assert!(err.contains(f), "{f:?} not in {err:?}");
+        }
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
+
+#[test]
+fn an_obj_scene_with_mtl_loads_and_renders_its_emission() {
+    let dir = std::env::temp_dir().join(format!("eyeglare-obj-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("quad.mtl"), "newmtl glow\nKd 0 0 0\nKe 10 20 30\n").unwrap();
+    std::fs::write(
+        dir.join("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nusemtl glow\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nwidth = 32\nheight = 32\n[[mesh]]\npath = \"quad.obj\"\nemission_scale = 2.0\n[sky]\nradiance_cd_m2 = 0.0\n",
+    )
+    .unwrap();
+    let scene = Scene::load(dir.join("scene.toml").to_str().unwrap()).unwrap();
+    assert_eq!(scene.triangles.len(), 2);
+    let (image, _) = render(scene);
+    assert_eq!(
+        image.rgb[16 * 32 + 16],
+        [20.0, 40.0, 60.0],
+        "Ke × emission_scale at the centre"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn eye_mode_closes_the_loop_scene_to_pupil() {
+    use eyeglare::render::RenderTarget;
+    let mut scene = eyeglare::demo_scene::demo();
+    scene.camera.eye_mode = true;
+    scene.camera.width = 64;
+    scene.camera.height = 36;
+    let config = eyeglare::Config::default();
+    let mut sim = eyeglare::Simulation::new(&config);
+    sim.world
+        .remove_resource::<eyeglare::systems::LuminanceSchedule>();
+    sim.world.insert_resource(RenderTarget {
+        renderer: Renderer::new(scene),
+        image: HdrImage::new(64, 36),
+        view: None,
+        seed: 1,
+        renders: 0,
+    });
+    for _ in 0..3 {
+        sim.step();
+        let pupil = sim
+            .world
+            .query::<&eyeglare::components::Pupil>()
+            .single(&sim.world)
+            .unwrap()
+            .diameter_mm;
+        let target = sim.world.resource::<RenderTarget>();
+        let view = target.view.unwrap();
+        // The camera's aperture is the pupil; d is the pupil–retina distance.
+        assert!((f64::from(view.aperture_m) * 1e3 - pupil).abs() < 1e-4);
+        assert!((view.constant_m - 0.022).abs() < 1e-6);
+        let l = target.image.log_average_luminance();
+        assert_eq!(
+            sim.world
+                .resource::<eyeglare::resources::AdaptationInput>()
+                .luminance_cd_m2,
+            l
+        );
+    }
+    // The pupil adapts toward the scene's luminance (the night street is darker than the 1 cd/m² start).
+    let first = sim.state().pupil_mean_mm;
+    sim.fast_forward_to(60);
+    assert!(sim.state().pupil_mean_mm != first);
+}
