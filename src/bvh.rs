@@ -9,7 +9,7 @@
 //!   pay). Nodes are flattened depth-first; traversal visits the nearer child first with a fixed stack.
 //! - Oracle: [`brute_force_closest`] tests every triangle.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// A ray: origin and direction (not necessarily unit), in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,11 +137,76 @@ impl Aabb {
     /// Slab test: entry distance if the ray meets the box within (0, t_max).
     #[inline]
     pub fn hit(&self, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
+        SimdBox::from(*self).hit(Vec3A::from(origin), Vec3A::from(inv_dir), t_max)
+    }
+}
+
+/// A box in SIMD layout for traversal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimdBox {
+    /// Minimum corner.
+    pub min: Vec3A,
+    /// Maximum corner.
+    pub max: Vec3A,
+}
+
+impl From<Aabb> for SimdBox {
+    fn from(b: Aabb) -> Self {
+        Self { min: b.min.into(), max: b.max.into() }
+    }
+}
+
+impl SimdBox {
+    /// Slab test: entry distance if the ray meets the box within (0, t_max).
+    #[inline(always)]
+    pub fn hit(&self, origin: Vec3A, inv_dir: Vec3A, t_max: f32) -> Option<f32> {
         let t0 = (self.min - origin) * inv_dir;
         let t1 = (self.max - origin) * inv_dir;
         let near = t0.min(t1).max_element().max(0.0);
         let far = t0.max(t1).min_element().min(t_max);
         (near <= far).then_some(near)
+    }
+}
+
+/// A triangle prepared for Möller–Trumbore: first vertex and the two edges from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedTriangle {
+    /// v0.
+    pub v0: Vec3A,
+    /// v1 − v0.
+    pub e1: Vec3A,
+    /// v2 − v0.
+    pub e2: Vec3A,
+}
+
+impl From<&Triangle> for PreparedTriangle {
+    fn from(t: &Triangle) -> Self {
+        Self { v0: t.v[0].into(), e1: (t.v[1] - t.v[0]).into(), e2: (t.v[2] - t.v[0]).into() }
+    }
+}
+
+impl PreparedTriangle {
+    /// Möller–Trumbore on the prepared form (same arithmetic as [`intersect`]).
+    #[inline(always)]
+    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+        let p = dir.cross(self.e2);
+        let det = self.e1.dot(p);
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let s = origin - self.v0;
+        let u = s.dot(p) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            return None;
+        }
+        let q = s.cross(self.e1);
+        let v = dir.dot(q) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            return None;
+        }
+        let t = self.e2.dot(q) * inv;
+        (t > t_min && t < t_max).then_some((t, u, v))
     }
 }
 
@@ -166,6 +231,10 @@ pub struct Bvh {
     pub triangles: Vec<Triangle>,
     /// Original index of each reordered triangle.
     pub original: Vec<u32>,
+    /// Node boxes in SIMD layout, parallel to `nodes`.
+    pub boxes: Vec<SimdBox>,
+    /// Triangles prepared for intersection, parallel to `triangles`.
+    pub prepared: Vec<PreparedTriangle>,
 }
 
 const BINS: usize = 16;
@@ -186,12 +255,10 @@ impl Bvh {
             .collect();
         let mut nodes = Vec::with_capacity(2 * triangles.len().max(1));
         build_node(&mut nodes, &mut order, 0, &centroids, &bounds);
-        let reordered = order.iter().map(|&i| triangles[i as usize]).collect();
-        Self {
-            nodes,
-            triangles: reordered,
-            original: order,
-        }
+        let reordered: Vec<Triangle> = order.iter().map(|&i| triangles[i as usize]).collect();
+        let boxes = nodes.iter().map(|n| SimdBox::from(n.bounds)).collect();
+        let prepared = reordered.iter().map(PreparedTriangle::from).collect();
+        Self { nodes, triangles: reordered, original: order, boxes, prepared }
     }
 
     /// The closest hit in (0, t_max), skipping reordered triangle `ignore` (use `u32::MAX` for none).
@@ -199,10 +266,11 @@ impl Bvh {
         if self.triangles.is_empty() {
             return None;
         }
-        let inv = ray.dir.recip();
+        let (origin, dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
+        let inv = dir.recip();
         let mut best: Option<Hit> = None;
         let mut limit = t_max;
-        self.nodes[0].bounds.hit(ray.origin, inv, limit)?;
+        self.boxes[0].hit(origin, inv, limit)?;
         // Far children wait on the stack with their entry distance.
         let mut stack = [(0u32, 0f32); 64];
         let mut top = 0usize;
@@ -214,7 +282,7 @@ impl Bvh {
                     if i == ignore {
                         continue;
                     }
-                    if let Some((t, u, v)) = intersect(ray, &self.triangles[i as usize], 0.0, limit)
+                    if let Some((t, u, v)) = self.prepared[i as usize].intersect(origin, dir, 0.0, limit)
                     {
                         limit = t;
                         best = Some(Hit {
@@ -226,8 +294,8 @@ impl Bvh {
                 }
             } else {
                 let (l, r) = (node + 1, n.first);
-                let hl = self.nodes[l as usize].bounds.hit(ray.origin, inv, limit);
-                let hr = self.nodes[r as usize].bounds.hit(ray.origin, inv, limit);
+                let hl = self.boxes[l as usize].hit(origin, inv, limit);
+                let hr = self.boxes[r as usize].hit(origin, inv, limit);
                 match (hl, hr) {
                     (Some(a), Some(b)) => {
                         let ((near, _), far) = if a <= b {
@@ -271,20 +339,21 @@ impl Bvh {
         if self.triangles.is_empty() {
             return false;
         }
-        let inv = ray.dir.recip();
+        let (origin, dir) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
+        let inv = dir.recip();
         let mut stack = [0u32; 64];
         let mut top = 1usize;
         while top > 0 {
             top -= 1;
             let node = stack[top];
             let n = &self.nodes[node as usize];
-            if n.bounds.hit(ray.origin, inv, t_max).is_none() {
+            if self.boxes[node as usize].hit(origin, inv, t_max).is_none() {
                 continue;
             }
             if n.count > 0 {
                 for i in n.first..n.first + n.count {
                     if i != ignore
-                        && intersect(ray, &self.triangles[i as usize], 0.0, t_max).is_some()
+                        && self.prepared[i as usize].intersect(origin, dir, 0.0, t_max).is_some()
                     {
                         return true;
                     }

@@ -1,0 +1,102 @@
+//! Primary rays per second: closest hits of camera rays (thin lens, stratified samples) against a
+//! ~100 k-triangle scene at 1280 × 720, with 1 and 16 samples per pixel, on 1 and 2 threads; and the BVH
+//! build. The scene (a 224 × 224 height field, 100 352 triangles) is also written to
+//! `target/raycast_scene.obj` for a side-by-side run in another renderer.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use eyeglare::bvh::{Bvh, Triangle};
+use eyeglare::camera::{CameraView, concentric_disc};
+use eyeglare::scene::{CameraConfig, LensModel};
+use glam::Vec3;
+use rayon::prelude::*;
+
+fn height_field(n: usize) -> Vec<Triangle> {
+    let h = |i: usize, j: usize| {
+        let (x, z) = (i as f32 / n as f32 * 40.0 - 20.0, j as f32 / n as f32 * 40.0 - 40.0);
+        Vec3::new(x, 1.5 * (0.35 * x).sin() * (0.27 * z).cos() + 0.4 * (1.3 * x + 0.7 * z).sin(), z)
+    };
+    let mut tris = Vec::with_capacity(2 * n * n);
+    for i in 0..n {
+        for j in 0..n {
+            let (a, b, c, d) = (h(i, j), h(i + 1, j), h(i + 1, j + 1), h(i, j + 1));
+            tris.push(Triangle { v: [a, b, c], material: 0 });
+            tris.push(Triangle { v: [a, c, d], material: 0 });
+        }
+    }
+    tris
+}
+
+fn write_obj(tris: &[Triangle], path: &std::path::Path) {
+    let mut s = String::with_capacity(tris.len() * 100);
+    for t in tris {
+        for v in t.v {
+            s.push_str(&format!("v {} {} {}\n", v.x, v.y, v.z));
+        }
+    }
+    for k in 0..tris.len() {
+        s.push_str(&format!("f {} {} {}\n", 3 * k + 1, 3 * k + 2, 3 * k + 3));
+    }
+    let _ = std::fs::write(path, s);
+}
+
+fn camera(samples: u32) -> CameraView {
+    let config = CameraConfig {
+        eye: [0.0, 6.0, 4.0],
+        look_at: [0.0, 0.0, -20.0],
+        up: [0.0, 1.0, 0.0],
+        vfov_deg: 45.0,
+        width: 1280,
+        height: 720,
+        camera_constant_mm: 35.0,
+        aperture_mm: 20.0,
+        focus_distance_m: 15.0,
+        lens_samples: samples,
+        lens_model: LensModel::ThinLens,
+        eye_mode: false,
+        keyframes: vec![],
+    };
+    CameraView::at(&config, 0.0, None, None)
+}
+
+/// Casts every primary ray of `view` and returns the number of hits.
+fn cast(bvh: &Bvh, view: &CameraView) -> usize {
+    let (w, h, spp) = (view.width as usize, view.height as usize, view.samples);
+    let m = (f64::from(spp).sqrt().ceil() as u32).max(1);
+    (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let mut hits = 0;
+            for x in 0..w {
+                for s in 0..spp {
+                    let (u, v) = (((s % m) as f32 + 0.5) / m as f32, ((s / m) as f32 + 0.5) / m as f32);
+                    let ray = view.ray(x as f32 + 0.5, y as f32 + 0.5, concentric_disc(u, v));
+                    hits += bvh.closest(&ray, f32::INFINITY, u32::MAX).is_some() as usize;
+                }
+            }
+            hits
+        })
+        .sum()
+}
+
+fn raycast(c: &mut Criterion) {
+    let tris = height_field(224);
+    write_obj(&tris, std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/target/raycast_scene.obj")));
+    let mut group = c.benchmark_group("raycast");
+    group.sample_size(10);
+    group.bench_function(BenchmarkId::new("bvh_build", tris.len()), |b| b.iter(|| Bvh::build(tris.clone())));
+    let bvh = Bvh::build(tris);
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+        for spp in [1u32, 16] {
+            let view = camera(spp);
+            group.throughput(Throughput::Elements(1280 * 720 * u64::from(spp)));
+            group.bench_function(BenchmarkId::new(format!("primary_{threads}t"), spp), |b| {
+                b.iter(|| pool.install(|| std::hint::black_box(cast(&bvh, &view))))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, raycast);
+criterion_main!(benches);
