@@ -12,15 +12,28 @@ use rayon::prelude::*;
 
 fn height_field(n: usize) -> Vec<Triangle> {
     let h = |i: usize, j: usize| {
-        let (x, z) = (i as f32 / n as f32 * 40.0 - 20.0, j as f32 / n as f32 * 40.0 - 40.0);
-        Vec3::new(x, 1.5 * (0.35 * x).sin() * (0.27 * z).cos() + 0.4 * (1.3 * x + 0.7 * z).sin(), z)
+        let (x, z) = (
+            i as f32 / n as f32 * 40.0 - 20.0,
+            j as f32 / n as f32 * 40.0 - 40.0,
+        );
+        Vec3::new(
+            x,
+            1.5 * (0.35 * x).sin() * (0.27 * z).cos() + 0.4 * (1.3 * x + 0.7 * z).sin(),
+            z,
+        )
     };
     let mut tris = Vec::with_capacity(2 * n * n);
     for i in 0..n {
         for j in 0..n {
             let (a, b, c, d) = (h(i, j), h(i + 1, j), h(i + 1, j + 1), h(i, j + 1));
-            tris.push(Triangle { v: [a, b, c], material: 0 });
-            tris.push(Triangle { v: [a, c, d], material: 0 });
+            tris.push(Triangle {
+                v: [a, b, c],
+                material: 0,
+            });
+            tris.push(Triangle {
+                v: [a, c, d],
+                material: 0,
+            });
         }
     }
     tris
@@ -68,7 +81,10 @@ fn cast(bvh: &Bvh, view: &CameraView) -> usize {
             let mut hits = 0;
             for x in 0..w {
                 for s in 0..spp {
-                    let (u, v) = (((s % m) as f32 + 0.5) / m as f32, ((s / m) as f32 + 0.5) / m as f32);
+                    let (u, v) = (
+                        ((s % m) as f32 + 0.5) / m as f32,
+                        ((s / m) as f32 + 0.5) / m as f32,
+                    );
                     let ray = view.ray(x as f32 + 0.5, y as f32 + 0.5, concentric_disc(u, v));
                     hits += bvh.closest(&ray, f32::INFINITY, u32::MAX).is_some() as usize;
                 }
@@ -80,13 +96,24 @@ fn cast(bvh: &Bvh, view: &CameraView) -> usize {
 
 fn raycast(c: &mut Criterion) {
     let tris = height_field(224);
-    write_obj(&tris, std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/target/raycast_scene.obj")));
+    write_obj(
+        &tris,
+        std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/target/raycast_scene.obj"
+        )),
+    );
     let mut group = c.benchmark_group("raycast");
     group.sample_size(10);
-    group.bench_function(BenchmarkId::new("bvh_build", tris.len()), |b| b.iter(|| Bvh::build(tris.clone())));
+    group.bench_function(BenchmarkId::new("bvh_build", tris.len()), |b| {
+        b.iter(|| Bvh::build(tris.clone()))
+    });
     let bvh = Bvh::build(tris);
     for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
         for spp in [1u32, 16] {
             let view = camera(spp);
             group.throughput(Throughput::Elements(1280 * 720 * u64::from(spp)));

@@ -152,7 +152,10 @@ pub struct SimdBox {
 
 impl From<Aabb> for SimdBox {
     fn from(b: Aabb) -> Self {
-        Self { min: b.min.into(), max: b.max.into() }
+        Self {
+            min: b.min.into(),
+            max: b.max.into(),
+        }
     }
 }
 
@@ -181,14 +184,24 @@ pub struct PreparedTriangle {
 
 impl From<&Triangle> for PreparedTriangle {
     fn from(t: &Triangle) -> Self {
-        Self { v0: t.v[0].into(), e1: (t.v[1] - t.v[0]).into(), e2: (t.v[2] - t.v[0]).into() }
+        Self {
+            v0: t.v[0].into(),
+            e1: (t.v[1] - t.v[0]).into(),
+            e2: (t.v[2] - t.v[0]).into(),
+        }
     }
 }
 
 impl PreparedTriangle {
     /// Möller–Trumbore on the prepared form (same arithmetic as [`intersect`]).
     #[inline(always)]
-    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+    pub fn intersect(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
         let p = dir.cross(self.e2);
         let det = self.e1.dot(p);
         if det.abs() < 1e-12 {
@@ -258,7 +271,13 @@ impl Bvh {
         let reordered: Vec<Triangle> = order.iter().map(|&i| triangles[i as usize]).collect();
         let boxes = nodes.iter().map(|n| SimdBox::from(n.bounds)).collect();
         let prepared = reordered.iter().map(PreparedTriangle::from).collect();
-        Self { nodes, triangles: reordered, original: order, boxes, prepared }
+        Self {
+            nodes,
+            triangles: reordered,
+            original: order,
+            boxes,
+            prepared,
+        }
     }
 
     /// The closest hit in (0, t_max), skipping reordered triangle `ignore` (use `u32::MAX` for none).
@@ -282,7 +301,8 @@ impl Bvh {
                     if i == ignore {
                         continue;
                     }
-                    if let Some((t, u, v)) = self.prepared[i as usize].intersect(origin, dir, 0.0, limit)
+                    if let Some((t, u, v)) =
+                        self.prepared[i as usize].intersect(origin, dir, 0.0, limit)
                     {
                         limit = t;
                         best = Some(Hit {
@@ -353,7 +373,9 @@ impl Bvh {
             if n.count > 0 {
                 for i in n.first..n.first + n.count {
                     if i != ignore
-                        && self.prepared[i as usize].intersect(origin, dir, 0.0, t_max).is_some()
+                        && self.prepared[i as usize]
+                            .intersect(origin, dir, 0.0, t_max)
+                            .is_some()
                     {
                         return true;
                     }

@@ -76,12 +76,28 @@ impl CameraView {
             aspect: camera.width as f32 / camera.height as f32,
             width: camera.width,
             height: camera.height,
-            aperture_m: aperture_mm.unwrap_or(camera.aperture_mm) * 1e-3,
+            // One sample per pixel goes through the lens centre: a pinhole, whatever the aperture.
+            aperture_m: if camera.lens_samples > 1 {
+                aperture_mm.unwrap_or(camera.aperture_mm) * 1e-3
+            } else {
+                0.0
+            },
             focus_m: camera.focus_distance_m,
             constant_m: constant_mm.unwrap_or(camera.camera_constant_mm) * 1e-3,
             samples: camera.lens_samples,
             model: camera.lens_model,
         }
+    }
+
+    /// The same camera widened by `margin` pixels on every side at the same pixel size (for glare from
+    /// lights just outside the frame): W + 2m × H + 2m pixels, tan(φ'/2) = tan(φ/2)·(H + 2m)/H.
+    pub fn with_margin(mut self, margin: u32) -> Self {
+        let (w, h) = (self.width + 2 * margin, self.height + 2 * margin);
+        self.tan_half *= h as f32 / self.height as f32;
+        self.aspect = w as f32 / h as f32;
+        self.width = w;
+        self.height = h;
+        self
     }
 
     /// Focal length f from 1/f = 1/z_d + 1/d, m.

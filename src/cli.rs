@@ -1,4 +1,5 @@
-//! The command line: `eyeglare [config|simulate|demo]`. Bare `eyeglare` runs the demo.
+//! The command line: `eyeglare [config|simulate|psf|render|apply|scatter-budget|demo]`. Bare `eyeglare`
+//! runs the demo.
 //!
 //! Every error is printed as one line `eyeglare: error: …` naming the file, key, value and what is allowed;
 //! input and usage errors exit with code 2, runtime failures (disk, permissions) with 1.
@@ -13,6 +14,9 @@ use crate::io::{prepare_output_dir, write_atomic};
 use crate::plot::state_plot_png;
 use crate::resources::FrameState;
 use crate::schedule::Simulation;
+use crate::sequence::{
+    FrameSource, GlareOptions, PsfOptions, RunOptions, glare_series, psf_series,
+};
 use crate::state::to_csv;
 
 /// Most frames one run may ask for.
@@ -37,11 +41,13 @@ enum Command {
     Simulate(SimulateArgs),
     /// A time series of the eye's PSFs: psf_NNNN.exr (+ .png previews), state.csv, run.json.
     Psf(PsfArgs),
-    /// Ray-cast a scene (a TOML file or the built-in `demo`) in HDR: frame_NNNN.exr and .png.
+    /// Ray-cast a scene (a TOML file or the built-in `demo`) and add each frame's glare.
     Render(RenderArgs),
+    /// Add moving glare to an HDR image, an LDR image or a folder of EXR frames.
+    Apply(ApplyArgs),
     /// Print each part's share of the light scattered out of the diffraction core.
     ScatterBudget(BudgetArgs),
-    /// The main job on embedded defaults (today: 2 s of the default eye's PSFs at 24 fps into out/demo).
+    /// The main job on embedded defaults: 2 s of the demo night street at 24 fps with glare, into out/demo.
     Demo(DemoArgs),
 }
 
@@ -50,7 +56,7 @@ struct RunArgs {
     /// Config file (TOML); see `eyeglare config`.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Frames to simulate, 1..=1000000 [default: 2 s at the frame rate].
+    /// Frames, 1..=1000000 [default: 2 s at the frame rate].
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
     /// Frames per second, 1..=1000 (overrides run.fps; fixed dt = 1/fps).
@@ -62,6 +68,22 @@ struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct OutArgs {
+    /// Output folder (created; must be empty unless --force or --resume).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Overwrite files in a non-empty output folder.
+    #[arg(long)]
+    force: bool,
+    /// Keep the frames already complete in the output folder and write the rest.
+    #[arg(long)]
+    resume: bool,
+    /// Only frames A..B (half-open, 0-based): a shard of a longer sequence.
+    #[arg(long, value_name = "A..B")]
+    frame_range: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -80,6 +102,8 @@ struct SimulateArgs {
 struct PsfArgs {
     #[command(flatten)]
     run: RunArgs,
+    #[command(flatten)]
+    out: OutArgs,
     /// Aperture samples per side, 2^a·3^b in 64..=4096 (overrides aperture.grid).
     #[arg(long, value_name = "N")]
     grid: Option<u32>,
@@ -92,30 +116,37 @@ struct PsfArgs {
     /// Also write each frame's aperture transmission as aperture_NNNN.png (16-bit grey).
     #[arg(long)]
     save_aperture: bool,
-    /// Output folder (created; must be empty unless --force).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-    /// Overwrite files in a non-empty output folder.
-    #[arg(long)]
-    force: bool,
 }
 
 #[derive(Args, Debug)]
 struct RenderArgs {
     #[command(flatten)]
     run: RunArgs,
+    #[command(flatten)]
+    out: OutArgs,
     /// Scene file (TOML) or `demo` for the built-in night street.
     #[arg(long, value_name = "FILE|demo", default_value = "demo")]
     scene: String,
-    /// Write the frames without glare (the only mode until the composition stage exists).
+    /// Write the rendered frames without glare.
     #[arg(long)]
     no_glare: bool,
-    /// Output folder (created; must be empty unless --force).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-    /// Overwrite files in a non-empty output folder.
-    #[arg(long)]
-    force: bool,
+}
+
+#[derive(Args, Debug)]
+struct ApplyArgs {
+    /// An EXR or Radiance .hdr image (linear, cd/m²), a PNG/JPEG (sRGB, scaled by --peak-luminance), or a
+    /// folder of EXR frames.
+    input: PathBuf,
+    #[command(flatten)]
+    run: RunArgs,
+    #[command(flatten)]
+    out: OutArgs,
+    /// Vertical field of view of the input in degrees, 0.1..=170 (sets the angular size of a pixel).
+    #[arg(long, value_name = "DEG")]
+    vfov_deg: f64,
+    /// Luminance in cd/m² of an LDR input's white (1.0), 1e-6..=1e9.
+    #[arg(long, value_name = "CD_M2", default_value_t = 1000.0)]
+    peak_luminance: f64,
 }
 
 #[derive(Args, Debug)]
@@ -164,6 +195,17 @@ pub fn main() -> i32 {
     }
 }
 
+fn cli_error(flag: &str, key: &str, value: String, allowed: &str) -> Error {
+    Error::Config {
+        file: flag.to_string(),
+        source: ConfigError {
+            key: key.into(),
+            value,
+            allowed: allowed.into(),
+        },
+    }
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Some(Command::Config) => {
@@ -176,39 +218,82 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Some(Command::Psf(args)) => {
             let (mut config, frames) = resolve(&args.run)?;
-            let cli_error = |flag: &str, e: ConfigError| Error::Config {
-                file: flag.to_string(),
-                source: e,
-            };
             if let Some(grid) = args.grid {
                 config.aperture.grid = grid;
-                config.validate().map_err(|e| cli_error("--grid", e))?;
+                config.validate().map_err(|e| Error::Config {
+                    file: "--grid".into(),
+                    source: e,
+                })?;
             }
             if let Some(path) = &args.aperture {
                 config.aperture.image = Some(path.display().to_string());
             }
-            let options = PsfOptions {
-                mono: args.mono,
-                save_aperture: args.save_aperture,
-                quiet: args.run.quiet,
-            };
-            psf_series(&config, frames, &args.out, args.force, options)
+            let options = run_options(&args.out, args.run.quiet, frames)?;
+            psf_series(
+                &config,
+                frames,
+                &args.out.out,
+                PsfOptions {
+                    mono: args.mono,
+                    save_aperture: args.save_aperture,
+                },
+                &options,
+            )
         }
         Some(Command::Render(args)) => {
             let (config, frames) = resolve(&args.run)?;
-            if !args.no_glare {
-                return Err(Error::Usage(
-                    "render: the glare composition stage is not built yet: pass --no-glare".into(),
+            let options = run_options(&args.out, args.run.quiet, frames)?;
+            let scene = crate::scene::Scene::load(&args.scene)?;
+            let glare = GlareOptions {
+                no_glare: args.no_glare,
+                contact_sheet: false,
+            };
+            glare_series(
+                &config,
+                FrameSource::Scene(Box::new(scene)),
+                frames,
+                &args.out.out,
+                glare,
+                &options,
+            )
+        }
+        Some(Command::Apply(args)) => {
+            let (config, frames) = resolve(&args.run)?;
+            if !(args.vfov_deg.is_finite() && (0.1..=170.0).contains(&args.vfov_deg)) {
+                return Err(cli_error(
+                    "--vfov-deg",
+                    "vfov_deg",
+                    args.vfov_deg.to_string(),
+                    "0.1..=170 (degrees)",
                 ));
             }
-            let scene = crate::scene::Scene::load(&args.scene)?;
-            render_series(
+            if !(args.peak_luminance.is_finite() && (1e-6..=1e9).contains(&args.peak_luminance)) {
+                return Err(cli_error(
+                    "--peak-luminance",
+                    "peak_luminance",
+                    args.peak_luminance.to_string(),
+                    "1e-6..=1e9 (cd/m²)",
+                ));
+            }
+            let inputs = input_frames(&args.input)?;
+            // A sequence runs over its frames unless --frames says otherwise; a still becomes N frames.
+            let frames = if inputs.len() > 1 && args.run.frames.is_none() {
+                inputs.len() as u64
+            } else {
+                frames
+            };
+            let options = run_options(&args.out, args.run.quiet, frames)?;
+            let source = FrameSource::Images(inputs, args.vfov_deg, args.peak_luminance);
+            glare_series(
                 &config,
-                scene,
+                source,
                 frames,
-                &args.out,
-                args.force,
-                args.run.quiet,
+                &args.out.out,
+                GlareOptions {
+                    no_glare: false,
+                    contact_sheet: false,
+                },
+                &options,
             )
         }
         Some(Command::ScatterBudget(args)) => {
@@ -237,33 +322,97 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
+/// The input frames of `apply`: the file itself, or a folder's EXR files in name order.
+fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Error> {
+    if !input.is_dir() {
+        if !input.exists() {
+            return Err(Error::Read {
+                path: input.to_path_buf(),
+                source: std::io::Error::from(std::io::ErrorKind::NotFound),
+            });
+        }
+        return Ok(vec![input.to_path_buf()]);
+    }
+    let mut frames: Vec<PathBuf> = std::fs::read_dir(input)
+        .map_err(|e| Error::Read {
+            path: input.to_path_buf(),
+            source: e,
+        })?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")))
+        .collect();
+    frames.sort();
+    if frames.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: no .exr frames in the folder: allowed a folder of EXR frames",
+            input.display()
+        )));
+    }
+    Ok(frames)
+}
+
+/// Output options from the flags; `--frame-range A..B` must lie within 0..=frames with A < B.
+fn run_options(out: &OutArgs, quiet: bool, frames: u64) -> Result<RunOptions, Error> {
+    if out.force && out.resume {
+        return Err(Error::Usage(
+            "--force and --resume: allowed one of them".into(),
+        ));
+    }
+    let range = match &out.frame_range {
+        None => None,
+        Some(text) => {
+            let parsed = text.split_once("..").and_then(|(a, b)| {
+                Some((a.trim().parse::<u64>().ok()?, b.trim().parse::<u64>().ok()?))
+            });
+            match parsed {
+                Some((a, b)) if a < b && b <= frames => Some((a, b)),
+                _ => {
+                    return Err(cli_error(
+                        "--frame-range",
+                        "frame_range",
+                        text.clone(),
+                        &format!("A..B with 0 <= A < B <= {frames} (--frames)"),
+                    ));
+                }
+            }
+        }
+    };
+    Ok(RunOptions {
+        force: out.force,
+        resume: out.resume,
+        quiet,
+        range,
+    })
+}
+
 /// Loads the config and applies command-line overrides, validating the result.
 fn resolve(args: &RunArgs) -> Result<(Config, u64), Error> {
     let mut config = match &args.config {
         Some(path) => Config::load(path)?,
         None => Config::default(),
     };
-    let cli_error = |flag: &str, e: ConfigError| Error::Config {
-        file: flag.to_string(),
-        source: e,
-    };
     if let Some(fps) = args.fps {
         config.run.fps = fps;
-        config.validate().map_err(|e| cli_error("--fps", e))?;
+        config.validate().map_err(|e| Error::Config {
+            file: "--fps".into(),
+            source: e,
+        })?;
     }
     if let Some(seed) = args.seed {
         config.run.seed = seed;
-        config.validate().map_err(|e| cli_error("--seed", e))?;
+        config.validate().map_err(|e| Error::Config {
+            file: "--seed".into(),
+            source: e,
+        })?;
     }
     let frames = args.frames.unwrap_or((2.0 * config.run.fps).round() as u64);
     if !(1..=MAX_FRAMES).contains(&frames) {
         return Err(cli_error(
             "--frames",
-            ConfigError {
-                key: "frames".into(),
-                value: frames.to_string(),
-                allowed: format!("1..={MAX_FRAMES}"),
-            },
+            "frames",
+            frames.to_string(),
+            &format!("1..={MAX_FRAMES}"),
         ));
     }
     Ok((config, frames))
@@ -316,219 +465,34 @@ fn simulate(
     Ok(())
 }
 
-/// Options of a PSF time series.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PsfOptions {
-    /// Only the mono PSF (EXR channel Y).
-    pub mono: bool,
-    /// Also write aperture PNGs.
-    pub save_aperture: bool,
-    /// Print nothing but errors.
-    pub quiet: bool,
-}
-
-/// Writes `frames` PSFs of the eye into `out`: psf_NNNN.exr and .png, state.csv, state.png, run.json.
-pub fn psf_series(
-    config: &Config,
-    frames: u64,
-    out: &Path,
-    force: bool,
-    options: PsfOptions,
-) -> Result<(), Error> {
-    use crate::image_io::{PsfHeader, log_preview, png_grey16, png_rgb8, psf_exr_bytes};
-    use crate::psf::{Psf, insert_optics};
-    let mut sim = Simulation::new(config);
-    insert_optics(&mut sim.world, config, options.mono)?;
-    prepare_output_dir(out, force)?;
-    let mut states = Vec::with_capacity(frames as usize);
-    let mut degrees_per_pixel = 0.0;
-    for frame in 0..frames {
-        let state = sim.step().clone();
-        let psf = sim.world.resource::<Psf>();
-        let n = psf.n;
-        degrees_per_pixel = psf.degrees_per_pixel;
-        let header = PsfHeader {
-            degrees_per_pixel: psf.degrees_per_pixel,
-            wavelength_nm: psf.reference_nm,
-            frame,
-            time_s: state.time_s,
-            pupil_diameter_mm: state.pupil_mm,
-            seed: config.run.seed,
-        };
-        let exr_path = out.join(format!("psf_{frame:04}.exr"));
-        let png_path = out.join(format!("psf_{frame:04}.png"));
-        let (exr, preview) = if options.mono {
-            let m = psf.mono.as_slice();
-            (
-                psf_exr_bytes(n, &[("Y", m)], &header, &exr_path)?,
-                log_preview(n, [m, m, m], 6.0),
-            )
-        } else {
-            let [r, g, b] = &psf.rgb;
-            (
-                psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, &exr_path)?,
-                log_preview(n, [r, g, b], 6.0),
-            )
-        };
-        write_atomic(&exr_path, &exr)?;
-        write_atomic(
-            &png_path,
-            &png_rgb8(n as u32, n as u32, preview, &png_path)?,
-        )?;
-        if options.save_aperture {
-            let path = out.join(format!("aperture_{frame:04}.png"));
-            let grid = sim.world.resource::<crate::aperture::ApertureGrid>();
-            write_atomic(&path, &png_grey16(n, &grid.transmission, &path)?)?;
-        }
-        states.push(state);
-    }
-    let csv_path = out.join("state.csv");
-    write_atomic(&csv_path, to_csv(&states).as_bytes())?;
-    let png_path = out.join("state.png");
-    write_atomic(&png_path, &state_plot_png(&states, &png_path)?)?;
-    let json_path = out.join("run.json");
-    let mut record: serde_json::Value =
-        serde_json::from_str(&run_json("psf", config, frames)).expect("run.json is JSON");
-    record["degrees_per_pixel"] = serde_json::json!(degrees_per_pixel);
-    record["mono"] = serde_json::json!(options.mono);
-    write_atomic(
-        &json_path,
-        (serde_json::to_string_pretty(&record).expect("JSON") + "\n").as_bytes(),
-    )?;
-    for message in &sim.world.resource::<crate::resources::Warnings>().messages {
-        eprintln!("eyeglare: warning: {message}");
-    }
-    if !options.quiet {
-        let last = states.last().expect("frames >= 1");
-        println!(
-            "{frames} PSFs ({:.2} s at {} fps, seed {}), {} x {} samples, {:.6} degrees per pixel",
-            last.time_s,
-            config.run.fps,
-            config.run.seed,
-            config.aperture.grid,
-            config.aperture.grid,
-            degrees_per_pixel
-        );
-        println!(
-            "  {}/psf_0000.exr .. psf_{:04}.exr (+ .png previews)",
-            out.display(),
-            frames - 1
-        );
-        for path in [&csv_path, &png_path, &json_path] {
-            println!("  {}", path.display());
-        }
-    }
-    Ok(())
-}
-
-/// Renders `frames` frames of `scene` seen by the eye into `out`: frame_NNNN.exr (HDR, cd/m²) and .png,
-/// state.csv, state.png, run.json. In eye mode the eye starts adapted to the scene's log-average luminance.
-pub fn render_series(
-    config: &Config,
-    scene: crate::scene::Scene,
-    frames: u64,
-    out: &Path,
-    force: bool,
-    quiet: bool,
-) -> Result<(), Error> {
-    use crate::image_io::{hdr_exr_bytes, png_rgb8, quick_tone_map};
-    use crate::render::{HdrImage, RenderTarget, Renderer};
-    let renderer = Renderer::new(scene);
-    let mut config = config.clone();
-    if renderer.scene.camera.eye_mode {
-        // Start adapted to the scene: a quarter-size pinhole preview of frame 0.
-        let mut preview_camera = renderer.scene.camera.clone();
-        preview_camera.width = (preview_camera.width / 4).max(1);
-        preview_camera.height = (preview_camera.height / 4).max(1);
-        preview_camera.lens_samples = 1;
-        let view = crate::camera::CameraView::at(&preview_camera, 0.0, Some(0.0), None);
-        let mut preview = HdrImage::new(1, 1);
-        renderer.render(&view, config.run.seed, 0, &mut preview);
-        config.adaptation.luminance_cd_m2 = preview.log_average_luminance().clamp(1e-6, 1e9);
-    }
-    let mut sim = Simulation::new(&config);
-    if renderer.scene.camera.eye_mode {
-        // The camera, not a schedule, drives the adaptation input.
-        sim.world
-            .remove_resource::<crate::systems::LuminanceSchedule>();
-    }
-    let (w, h) = (
-        renderer.scene.camera.width as usize,
-        renderer.scene.camera.height as usize,
-    );
-    sim.world.insert_resource(RenderTarget {
-        renderer,
-        image: HdrImage::new(w, h),
-        view: None,
-        seed: config.run.seed,
-        renders: 0,
-    });
-    prepare_output_dir(out, force)?;
-    let mut states = Vec::with_capacity(frames as usize);
-    for frame in 0..frames {
-        let state = sim.step().clone();
-        let target = sim.world.resource::<RenderTarget>();
-        let exr_path = out.join(format!("frame_{frame:04}.exr"));
-        let png_path = out.join(format!("frame_{frame:04}.png"));
-        write_atomic(
-            &exr_path,
-            &hdr_exr_bytes(&target.image, frame, state.time_s, &exr_path)?,
-        )?;
-        let png = png_rgb8(w as u32, h as u32, quick_tone_map(&target.image), &png_path)?;
-        write_atomic(&png_path, &png)?;
-        states.push(state);
-    }
-    let csv_path = out.join("state.csv");
-    write_atomic(&csv_path, to_csv(&states).as_bytes())?;
-    let plot_path = out.join("state.png");
-    write_atomic(&plot_path, &state_plot_png(&states, &plot_path)?)?;
-    let json_path = out.join("run.json");
-    let mut record: serde_json::Value =
-        serde_json::from_str(&run_json("render", &config, frames)).expect("run.json is JSON");
-    let target = sim.world.resource::<RenderTarget>();
-    record["camera"] =
-        serde_json::to_value(&target.renderer.scene.camera).expect("camera serialises");
-    record["triangles"] = serde_json::json!(target.renderer.scene.triangles.len());
-    write_atomic(
-        &json_path,
-        (serde_json::to_string_pretty(&record).expect("JSON") + "\n").as_bytes(),
-    )?;
-    if !quiet {
-        println!(
-            "rendered {frames} frames ({} ray-cast, the rest reused an unchanged view), {w} x {h}, {} triangles",
-            target.renders,
-            target.renderer.scene.triangles.len()
-        );
-        println!(
-            "  {}/frame_0000.exr .. frame_{:04}.exr (+ .png)",
-            out.display(),
-            frames - 1
-        );
-        for path in [&csv_path, &plot_path, &json_path] {
-            println!("  {}", path.display());
-        }
-    }
-    Ok(())
-}
-
-fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
-    let config = Config::default();
+/// The demo: the built-in night street, 2 s at 24 fps, 960 × 540, 512² PSFs, with glare, into `out`
+/// (replacing its own earlier output: the demo is reproducible), with a contact sheet.
+pub fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
+    let mut config = Config::default();
+    // Highlights roll off instead of clipping, so the glare reads on screen.
+    config.tonemap.curve = crate::config::ToneCurve::Filmic;
     let frames = (2.0 * config.run.fps).round() as u64;
     if !quiet {
         println!(
-            "eyeglare demo: the default eye's PSFs, {frames} frames at {} fps",
+            "eyeglare demo: the night street through the default eye, {frames} frames at {} fps",
             config.run.fps
         );
     }
-    // The demo is reproducible, so it replaces its own earlier output.
-    psf_series(
+    let options = RunOptions {
+        force: true,
+        quiet,
+        ..Default::default()
+    };
+    let scene = crate::demo_scene::demo();
+    glare_series(
         &config,
+        FrameSource::Scene(Box::new(scene)),
         frames,
         out,
-        true,
-        PsfOptions {
-            quiet,
-            ..Default::default()
+        GlareOptions {
+            no_glare: false,
+            contact_sheet: true,
         },
+        &options,
     )
 }

@@ -4,7 +4,8 @@
 //! windows (5–30 cd/m²); street lamps every 15 m whose bulbs are small boxes of 5·10⁴ cd/m² lighting the
 //! street as 3000 cd point lights; an oncoming car whose headlights are 2·10⁵ cd/m² with 20 000 cd spots
 //! aimed at the viewer; one more lamp 3 m ahead and 4.5 m to the right, just outside the frame, whose glare
-//! reaches in. Sky 0.005 cd/m². Units: metres, cd/m², cd.
+//! reaches in. Sky 0.005 cd/m². The camera is the eye (eye mode: the pupil adapts to the street).
+//! Units: metres, cd/m², cd.
 
 use glam::Vec3;
 
@@ -207,6 +208,7 @@ pub fn demo() -> Scene {
             eye: [0.6, 1.6, 2.0],
             look_at: [-0.3, 1.9, -40.0],
             focus_distance_m: 30.0,
+            eye_mode: true,
             ..CameraConfig::default()
         },
     }

@@ -364,3 +364,97 @@ pub fn quick_tone_map(image: &crate::render::HdrImage) -> Vec<u8> {
         })
         .collect()
 }
+
+/// Reads an input frame for `apply`: OpenEXR (R, G, B channels, linear, taken as cd/m²), Radiance .hdr
+/// (linear, taken as cd/m²), or PNG/JPEG (sRGB-decoded to linear and scaled so 1.0 is `peak_cd_m2`).
+pub fn load_input_frame(path: &Path, peak_cd_m2: f64) -> Result<crate::render::HdrImage, Error> {
+    let bad = |m: String| Error::Usage(format!("{}: {m}", path.display()));
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if ext == "exr" {
+        let meta = exr::meta::MetaData::read_from_file(path, false)
+            .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+        let size = meta
+            .headers
+            .first()
+            .map(|h| h.layer_size)
+            .ok_or_else(|| bad("EXR without layers".into()))?;
+        if size.0 == 0 || size.1 == 0 || size.0 > MAX_IMAGE_SIDE || size.1 > MAX_IMAGE_SIDE {
+            return Err(bad(format!(
+                "size {}x{}: allowed sides 1..={MAX_IMAGE_SIDE}",
+                size.0, size.1
+            )));
+        }
+        let image = read_first_rgba_layer_from_file(
+            path,
+            |resolution, _| {
+                (
+                    resolution.width(),
+                    vec![[0f32; 3]; resolution.width() * resolution.height()],
+                )
+            },
+            |(w, pixels), position, (r, g, b, _a): (f32, f32, f32, f32)| {
+                pixels[position.y() * *w + position.x()] = [r, g, b]
+            },
+        )
+        .map_err(|e| bad(format!("not a readable RGB EXR ({e})")))?;
+        let (w, pixels) = image.layer_data.channel_data.pixels;
+        (w, pixels.len() / w.max(1), pixels)
+    } else {
+        let reader = image::ImageReader::open(path)
+            .map_err(|e| Error::Read {
+                path: path.to_path_buf(),
+                source: e,
+            })?
+            .with_guessed_format()
+            .map_err(|e| Error::Read {
+                path: path.to_path_buf(),
+                source: e,
+            })?;
+        let format = reader.format();
+        let img = reader
+            .decode()
+            .map_err(|e| bad(format!("not a readable image ({e})")))?;
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+            return Err(bad(format!(
+                "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
+            )));
+        }
+        let linear = format == Some(image::ImageFormat::Hdr);
+        let data = img.to_rgb32f();
+        let scale = if linear { 1.0 } else { peak_cd_m2 as f32 };
+        let decode = |v: f32| if linear { v } else { srgb_decode(v) * scale };
+        (
+            w,
+            h,
+            data.pixels()
+                .map(|p| [decode(p[0]), decode(p[1]), decode(p[2])])
+                .collect(),
+        )
+    };
+    if rgb
+        .iter()
+        .any(|p| p.iter().any(|v| !v.is_finite() || *v < 0.0))
+    {
+        return Err(bad(
+            "contains NaN, infinite or negative values: allowed finite radiance >= 0".into(),
+        ));
+    }
+    Ok(crate::render::HdrImage {
+        width: w,
+        height: h,
+        rgb,
+    })
+}
+
+/// sRGB decoding of an encoded value in 0..=1 to linear.
+pub fn srgb_decode(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}

@@ -27,7 +27,9 @@ pub mod camera;
 pub mod chromatic;
 pub mod cli;
 pub mod components;
+pub mod composite;
 pub mod config;
+pub mod convolve;
 pub mod czt;
 pub mod demo_scene;
 pub mod error;
@@ -44,10 +46,12 @@ pub mod resources;
 pub mod scatter;
 pub mod scene;
 pub mod schedule;
+pub mod sequence;
 pub mod spectrum;
 pub mod state;
 #[path = "../systems/mod.rs"]
 pub mod systems;
+pub mod tonemap;
 
 pub use config::Config;
 pub use error::Error;

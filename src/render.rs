@@ -160,17 +160,31 @@ impl Renderer {
     }
 }
 
-/// The camera stage's state (a resource): the renderer, this frame's HDR image and its view.
+/// The camera stage's state (a resource): the renderer and the view last rendered.
 #[derive(bevy_ecs::prelude::Resource)]
 pub struct RenderTarget {
     /// The scene and its BVH.
     pub renderer: Renderer,
-    /// This frame's image.
-    pub image: HdrImage,
-    /// The view the image was rendered with (a frame with the same view reuses the image).
+    /// The view the source frame was rendered with (a frame with the same view reuses the image).
     pub view: Option<CameraView>,
+    /// Margin in pixels rendered around the frame.
+    pub margin: u32,
     /// Seed of the sample positions.
     pub seed: u64,
     /// Frames actually rendered (the rest reused an identical view).
     pub renders: u64,
+}
+
+/// The eye's field luminance probe: a 1/8-resolution pinhole render of the frame's view (no margin),
+/// whose log-average luminance is the adaptation input in eye mode. Cheap, so a resumed or sharded run
+/// replays it for frames it skips and reaches the same pupil.
+pub fn probe_luminance(renderer: &Renderer, view: &CameraView, seed: u64, frame: u64) -> f64 {
+    let mut probe = *view;
+    probe.width = (view.width / 8).max(1);
+    probe.height = (view.height / 8).max(1);
+    probe.aperture_m = 0.0;
+    probe.samples = 1;
+    let mut image = HdrImage::new(probe.width as usize, probe.height as usize);
+    renderer.render(&probe, seed, frame, &mut image);
+    image.log_average_luminance()
 }

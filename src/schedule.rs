@@ -34,10 +34,8 @@ pub enum Stage {
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Frame;
 
-/// Builds the per-frame schedule: the stage order and the dynamics systems, single-threaded (heavy maths
-/// parallelises inside systems; the ECS executor's threads cost more than they gain for these systems).
-pub fn build_schedule() -> Schedule {
-    let mut schedule = Schedule::new(Frame);
+/// The stage order, configured on a schedule.
+fn configure_stages(schedule: &mut Schedule) {
     schedule.set_executor(bevy_ecs::schedule::SingleThreadedExecutor::new());
     schedule.configure_sets(
         (
@@ -50,6 +48,10 @@ pub fn build_schedule() -> Schedule {
         )
             .chain(),
     );
+}
+
+/// The dynamics systems, in order.
+fn add_dynamics(schedule: &mut Schedule) {
     schedule.add_systems(
         (
             tick_clock,
@@ -64,7 +66,16 @@ pub fn build_schedule() -> Schedule {
             .chain()
             .in_set(Stage::Dynamics),
     );
-    // The optics run only when their resources were inserted (`psf::insert_optics`).
+}
+
+/// Builds the per-frame schedule: the stage order and every stage's systems, single-threaded (heavy maths
+/// parallelises inside systems; the ECS executor's threads cost more than they gain for these systems).
+/// The optics, camera and composite stages run only when their resources were inserted
+/// (`psf::insert_optics`, a `RenderTarget`, a `Composite`).
+pub fn build_schedule() -> Schedule {
+    let mut schedule = Schedule::new(Frame);
+    configure_stages(&mut schedule);
+    add_dynamics(&mut schedule);
     schedule.add_systems(
         (draw_static_parts, rasterise_aperture)
             .chain()
@@ -78,7 +89,29 @@ pub fn build_schedule() -> Schedule {
             .run_if(resource_exists::<crate::psf::Optics>),
     );
     schedule.add_systems(
-        cast_rays
+        (cast_rays, probe_field)
+            .chain()
+            .in_set(Stage::Camera)
+            .run_if(resource_exists::<crate::render::RenderTarget>),
+    );
+    schedule.add_systems(
+        convolve_glare
+            .in_set(Stage::Composite)
+            .run_if(resource_exists::<crate::composite::Composite>),
+    );
+    schedule.add_systems(record_state.in_set(Stage::Export));
+    schedule
+}
+
+/// The schedule of a skipped frame: the dynamics, the camera's field probe (eye mode) and the state
+/// record, but no aperture, PSF, render or composite. A run that skips frames (resume, shards) reaches
+/// exactly the state of a run that rendered them.
+pub fn build_skip_schedule() -> Schedule {
+    let mut schedule = Schedule::new(Skip);
+    configure_stages(&mut schedule);
+    add_dynamics(&mut schedule);
+    schedule.add_systems(
+        probe_field
             .in_set(Stage::Camera)
             .run_if(resource_exists::<crate::render::RenderTarget>),
     );
@@ -86,12 +119,18 @@ pub fn build_schedule() -> Schedule {
     schedule
 }
 
+/// The label of the skip schedule.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Skip;
+
 /// A running eye: its world and its per-frame schedule.
 pub struct Simulation {
     /// The ECS world holding the eye's entities and resources.
     pub world: World,
     /// The per-frame schedule.
     pub schedule: Schedule,
+    /// The schedule of a skipped frame (dynamics and state only).
+    pub skip_schedule: Schedule,
 }
 
 impl Simulation {
@@ -102,6 +141,7 @@ impl Simulation {
         Self {
             world,
             schedule: build_schedule(),
+            skip_schedule: build_skip_schedule(),
         }
     }
 
@@ -111,12 +151,18 @@ impl Simulation {
         self.world.resource::<FrameState>()
     }
 
+    /// Runs one frame's dynamics only (no optics, render or composite) and returns its state.
+    pub fn skip(&mut self) -> &FrameState {
+        self.skip_schedule.run(&mut self.world);
+        self.world.resource::<FrameState>()
+    }
+
     /// Runs frames until the current frame is `frame` (no-op when already there or past it).
     pub fn fast_forward_to(&mut self, frame: u64) {
         while !self.world.resource::<crate::resources::SimClock>().started
             || self.world.resource::<crate::resources::SimClock>().frame < frame
         {
-            self.step();
+            self.skip();
         }
     }
 

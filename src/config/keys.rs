@@ -453,6 +453,37 @@ pub const KEYS: &[KeySpec] = &[
         doc: "CSV with columns wavelength_nm, value (for spectrum = \"csv\")",
         example: Some("\"lamp.csv\""),
     },
+    k(
+        "glare.scale",
+        Range(0.01, 100.0),
+        "angular scale of the PSF; 1 = physical (others are for artists)",
+    ),
+    k(
+        "glare.threshold_cd_m2",
+        Range(0.0, 1e12),
+        "convolve only pixels brighter than this, cd/m²; 0 = all",
+    ),
+    k(
+        "glare.max_margin_px",
+        Range(0.0, 4096.0),
+        "largest margin rendered around the frame, pixels",
+    ),
+    k(
+        "glare.write_glare_only",
+        Bool,
+        "also write glare_NNNN.exr (the glare alone)",
+    ),
+    k(
+        "tonemap.curve",
+        Choice(&["gamma", "filmic"]),
+        "PNG tone curve: gamma 2.2 or filmic",
+    ),
+    KeySpec {
+        key: "tonemap.exposure_ev",
+        allowed: Range(-40.0, 40.0),
+        doc: "fixed exposure, EV (scale 2^EV per cd/m²); unset = automatic from the adaptation luminance",
+        example: Some("-3.0"),
+    },
 ];
 
 impl Config {

@@ -39,6 +39,10 @@ pub struct Config {
     pub aperture: ApertureConfig,
     /// Wavelengths, light spectrum and chromatic mode of the PSF.
     pub optics: OpticsConfig,
+    /// Glare composition.
+    pub glare: GlareConfig,
+    /// Tone mapping of the PNG outputs.
+    pub tonemap: TonemapConfig,
 }
 
 /// Seed, frame rate and integrator substeps.
@@ -525,6 +529,62 @@ impl Default for OpticsConfig {
             spectrum: SpectrumKind::EqualEnergy,
             blackbody_k: 6500.0,
             spectrum_file: None,
+        }
+    }
+}
+
+/// Glare composition: the PSF convolved with the HDR frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GlareConfig {
+    /// Angular scale of the PSF, 0.01..=100; 1 is physical, other values are for artists. Default 1.
+    pub scale: f64,
+    /// Only pixels brighter than this luminance in cd/m² are convolved; the rest pass through, 0..=1e12.
+    /// Default 0 (the whole image: the physical answer).
+    pub threshold_cd_m2: f64,
+    /// Largest margin in pixels rendered around the frame so lights just outside bloom in, 0..=4096. Default 256.
+    pub max_margin_px: u32,
+    /// Also write the glare alone (frame with glare minus frame without), glare_NNNN.exr. Default false.
+    pub write_glare_only: bool,
+}
+
+impl Default for GlareConfig {
+    fn default() -> Self {
+        Self {
+            scale: 1.0,
+            threshold_cd_m2: 0.0,
+            max_margin_px: 256,
+            write_glare_only: false,
+        }
+    }
+}
+
+/// The tone curve of the PNG outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ToneCurve {
+    /// Clamp and gamma 2.2 (Ritschel et al. 2009).
+    Gamma,
+    /// A filmic curve (Narkowicz's ACES fit) then sRGB encoding.
+    Filmic,
+}
+
+/// Tone mapping of the PNG outputs (EXR outputs are always scene-linear).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TonemapConfig {
+    /// "gamma" or "filmic". Default "gamma".
+    pub curve: ToneCurve,
+    /// Fixed exposure in EV: scale 2^EV / (1 cd/m²). Default unset: automatic, the eye's adaptation
+    /// luminance maps to 0.18.
+    pub exposure_ev: Option<f64>,
+}
+
+impl Default for TonemapConfig {
+    fn default() -> Self {
+        Self {
+            curve: ToneCurve::Gamma,
+            exposure_ev: None,
         }
     }
 }

@@ -1,0 +1,95 @@
+//! The composite stage's state (a resource made once per run): the convolver planned for the frame size
+//! plus margin, the PSF → kernel resampling tables, and the output buffers. See `convolve` for the maths.
+
+use bevy_ecs::prelude::*;
+
+use crate::config::GlareConfig;
+use crate::convolve::{FftConvolver, kernel_radius};
+use crate::render::HdrImage;
+
+/// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
+#[derive(Resource, Clone, Debug)]
+pub struct SourceFrame {
+    /// The image, including `margin` pixels on every side.
+    pub image: HdrImage,
+    /// Margin in pixels on each side.
+    pub margin: usize,
+}
+
+/// Angular size of a pixel at the centre of a frame of height `h` pixels and vertical field of view
+/// `vfov_deg`: atan(2 tan(φ/2)/H), in degrees.
+pub fn degrees_per_pixel(vfov_deg: f64, h: usize) -> f64 {
+    (2.0 * (0.5 * vfov_deg.to_radians()).tan() / h as f64)
+        .atan()
+        .to_degrees()
+}
+
+/// The composite stage's plans, buffers and output.
+#[derive(Resource)]
+pub struct Composite {
+    /// Output width and height (without margin).
+    pub size: (usize, usize),
+    /// Margin rendered around the frame, pixels.
+    pub margin: usize,
+    /// Angular size of an image pixel, degrees.
+    pub image_deg_per_px: f64,
+    /// Image pixels per PSF sample (PSF spacing × scale / image spacing).
+    pub q: f64,
+    /// Kernel half-width; side 2r + 1.
+    pub r: usize,
+    /// Glare settings.
+    pub glare: GlareConfig,
+    /// The convolver for the frame plus margin.
+    pub convolver: FftConvolver,
+    /// Kernel planes (2r + 1)².
+    pub kernels: [Vec<f32>; 3],
+    /// The convolved part of the source, per channel, (W + 2m) × (H + 2m).
+    pub bright: [Vec<f32>; 3],
+    /// The convolution result, per channel.
+    pub convolved: [Vec<f32>; 3],
+    /// This frame with glare, W × H.
+    pub output: HdrImage,
+    /// Whether the eye was closed (no light through the pupil) this frame.
+    pub closed: bool,
+}
+
+impl Composite {
+    /// Plans for frames of `width` × `height` with vertical field of view `vfov_deg`, PSFs of side `n`
+    /// sampled at `psf_deg_per_px`. The margin is the PSF's reach, capped by `glare.max_margin_px`, and 0
+    /// when `with_margin` is false (input images have nothing beyond their frame).
+    pub fn new(
+        width: usize,
+        height: usize,
+        vfov_deg: f64,
+        n: usize,
+        psf_deg_per_px: f64,
+        glare: &GlareConfig,
+        with_margin: bool,
+    ) -> Self {
+        let image_deg_per_px = degrees_per_pixel(vfov_deg, height);
+        let q = psf_deg_per_px * glare.scale / image_deg_per_px;
+        let r = kernel_radius(n, q);
+        let margin = if with_margin {
+            r.min(glare.max_margin_px as usize)
+        } else {
+            0
+        };
+        let (fw, fh) = (width + 2 * margin, height + 2 * margin);
+        let k = 2 * r + 1;
+        let plane = |len: usize| [vec![0f32; len], vec![0f32; len], vec![0f32; len]];
+        Self {
+            size: (width, height),
+            margin,
+            image_deg_per_px,
+            q,
+            r,
+            glare: glare.clone(),
+            convolver: FftConvolver::new(fw, fh, k, 3),
+            kernels: plane(k * k),
+            bright: plane(fw * fh),
+            convolved: plane(fw * fh),
+            output: HdrImage::new(width, height),
+            closed: false,
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! Reads `SimClock`, `EyeGeometry`, `Pupil` and the scene in `RenderTarget`; writes `AdaptationInput` in
+//! eye mode: the log-average luminance of a 1/8-resolution pinhole probe of this frame's view.
+//!
+//! This closes the loop scene → pupil → aperture and depth of field with one frame of latency (the pupil
+//! of frame k + 1 adapts to the field of frame k). The probe is cheap and deterministic, so runs that skip
+//! frames (resume, shards) replay it and reach the same state.
+
+use bevy_ecs::prelude::*;
+
+use crate::components::Pupil;
+use crate::params::EyeGeometry;
+use crate::render::{RenderTarget, probe_luminance};
+use crate::resources::{AdaptationInput, SimClock};
+use crate::systems::cast_rays::frame_view;
+
+/// Measures the field luminance for the pupil, in eye mode.
+pub fn probe_field(
+    clock: Res<SimClock>,
+    geometry: Res<EyeGeometry>,
+    target: Res<RenderTarget>,
+    mut input: ResMut<AdaptationInput>,
+    pupils: Query<&Pupil>,
+) {
+    if !target.renderer.scene.camera.eye_mode {
+        return;
+    }
+    let pupil_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
+    let view = frame_view(&target, &clock, &geometry, pupil_mm);
+    input.luminance_cd_m2 =
+        probe_luminance(&target.renderer, &view, target.seed, clock.frame).clamp(1e-6, 1e9);
+}
