@@ -173,12 +173,18 @@ pub fn main() -> i32 {
         Err(e) if e.use_stderr() => {
             // Usage errors as one line, like every other error.
             let text = e.render().to_string();
-            let first = text
+            // clap's message up to its usage block, joined into one line.
+            let message: Vec<&str> = text
                 .lines()
-                .next()
-                .unwrap_or("error: bad arguments")
-                .trim_start_matches("error: ");
-            eprintln!("eyeglare: error: {first} (see eyeglare --help)");
+                .take_while(|l| !l.starts_with("Usage:"))
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            let message = message.join(" ");
+            eprintln!(
+                "eyeglare: error: {} (see eyeglare --help)",
+                message.trim_start_matches("error: ")
+            );
             return 2;
         }
         Err(e) => {

@@ -414,8 +414,17 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
     let mut sim = eyeglare::Simulation::new(&config);
     sim.world
         .remove_resource::<eyeglare::systems::LuminanceSchedule>();
-    sim.world.insert_resource(RenderTarget { renderer: Renderer::new(scene), view: None, margin: 0, seed: 1, renders: 0 });
-    sim.world.insert_resource(eyeglare::composite::SourceFrame { image: HdrImage::new(1, 1), margin: 0 });
+    sim.world.insert_resource(RenderTarget {
+        renderer: Renderer::new(scene),
+        view: None,
+        margin: 0,
+        seed: 1,
+        renders: 0,
+    });
+    sim.world.insert_resource(eyeglare::composite::SourceFrame {
+        image: HdrImage::new(1, 1),
+        margin: 0,
+    });
     for _ in 0..3 {
         sim.step();
         let pupil = sim
@@ -429,10 +438,21 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
         // The camera's aperture is the pupil; d is the pupil–retina distance.
         assert!((f64::from(view.aperture_m) * 1e3 - pupil).abs() < 1e-4);
         assert!((view.constant_m - 0.022).abs() < 1e-6);
-        let l = eyeglare::render::probe_luminance(&target.renderer, &view.with_margin(0), 1, sim.state().frame);
+        let l = eyeglare::render::probe_luminance(
+            &target.renderer,
+            &view.with_margin(0),
+            1,
+            sim.state().frame,
+        );
         let _ = l;
-        let input = sim.world.resource::<eyeglare::resources::AdaptationInput>().luminance_cd_m2;
-        assert!(input > 0.0 && input < 1e6, "the probe set the adaptation input: {input}");
+        let input = sim
+            .world
+            .resource::<eyeglare::resources::AdaptationInput>()
+            .luminance_cd_m2;
+        assert!(
+            input > 0.0 && input < 1e6,
+            "the probe set the adaptation input: {input}"
+        );
     }
     // The pupil adapts toward the scene's luminance (the night street is darker than the 1 cd/m² start).
     let first = sim.state().pupil_mean_mm;

@@ -489,8 +489,18 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
     let mut config = Config::default();
     config.aperture.grid = 128;
     config.run.seed = 42;
-    let options = eyeglare::sequence::RunOptions { quiet: true, ..Default::default() };
-    eyeglare::sequence::psf_series(&config, 3, &dir, eyeglare::sequence::PsfOptions::default(), &options).unwrap();
+    let options = eyeglare::sequence::RunOptions {
+        quiet: true,
+        ..Default::default()
+    };
+    eyeglare::sequence::psf_series(
+        &config,
+        3,
+        &dir,
+        eyeglare::sequence::PsfOptions::default(),
+        &options,
+    )
+    .unwrap();
     let image = exr::prelude::read_all_data_from_file(dir.join("psf_0002.exr")).unwrap();
     let layer = &image.layer_data[0];
     let attrs = &layer.attributes.other;
