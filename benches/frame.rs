@@ -17,14 +17,19 @@ fn frame_world(w: usize, h: usize) -> Simulation {
     let mut image = HdrImage::new(w, h);
     for (i, p) in image.rgb.iter_mut().enumerate() {
         let (x, y) = (i % w, i / w);
-        *p = if x % 97 == 13 && y % 61 == 7 { [5e4, 4e4, 3e4] } else { [2.0, 2.0, 2.5] };
+        *p = if x % 97 == 13 && y % 61 == 7 {
+            [5e4, 4e4, 3e4]
+        } else {
+            [2.0, 2.0, 2.5]
+        };
     }
     let (n, dpp) = {
         let psf = sim.world.resource::<Psf>();
         (psf.n, psf.degrees_per_pixel)
     };
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    sim.world.insert_resource(Composite::new(w, h, 40.0, n, dpp, &config.glare, false));
+    sim.world
+        .insert_resource(Composite::new(w, h, 40.0, n, dpp, &config.glare, false));
     sim.fast_forward_to(3);
     sim
 }
@@ -35,10 +40,14 @@ fn frame(c: &mut Criterion) {
     for (w, h) in [(512usize, 512usize), (1920, 1080)] {
         let mut sim = frame_world(w, h);
         let label = format!("{w}x{h}");
-        group.bench_function(BenchmarkId::new("whole_frame", &label), |b| b.iter(|| std::hint::black_box(sim.step().pupil_mm)));
+        group.bench_function(BenchmarkId::new("whole_frame", &label), |b| {
+            b.iter(|| std::hint::black_box(sim.step().pupil_mm))
+        });
         let mut convolve = Schedule::default();
         convolve.add_systems(convolve_glare);
-        group.bench_function(BenchmarkId::new("convolve", &label), |b| b.iter(|| convolve.run(&mut sim.world)));
+        group.bench_function(BenchmarkId::new("convolve", &label), |b| {
+            b.iter(|| convolve.run(&mut sim.world))
+        });
     }
     group.finish();
 }

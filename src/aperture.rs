@@ -243,24 +243,23 @@ pub fn lid_coverage(y_mm: f64, edge_mm: f64, upper: bool, spacing_mm: f64) -> f6
     coverage(inside / spacing_mm)
 }
 
-/// Points of a lash's centre line: `segments + 1` points along a circular arc from `root` with initial
-/// direction `direction_rad`, curvature `kappa` (rad/mm) and length `length_mm`.
+/// Segments of a lash's centre line.
+pub const LASH_SEGMENTS: usize = 8;
+
+/// Points of a lash's centre line: `LASH_SEGMENTS + 1` points along a circular arc from `root` with initial
+/// direction `direction_rad`, curvature `kappa` (rad/mm) and length `length_mm` (no allocation).
 pub fn lash_polyline(
     root: DVec2,
     direction_rad: f64,
     kappa: f64,
     length_mm: f64,
-    segments: usize,
-) -> Vec<DVec2> {
-    let ds = length_mm / segments as f64;
-    let mut points = Vec::with_capacity(segments + 1);
-    let mut p = root;
-    points.push(p);
-    for k in 0..segments {
+) -> [DVec2; LASH_SEGMENTS + 1] {
+    let ds = length_mm / LASH_SEGMENTS as f64;
+    let mut points = [root; LASH_SEGMENTS + 1];
+    for k in 0..LASH_SEGMENTS {
         // Midpoint direction of each piece: exact chords of the arc.
         let theta = direction_rad + kappa * ds * (k as f64 + 0.5);
-        p += ds * DVec2::new(theta.cos(), theta.sin());
-        points.push(p);
+        points[k + 1] = points[k] + ds * DVec2::new(theta.cos(), theta.sin());
     }
     points
 }
@@ -348,7 +347,7 @@ mod tests {
 
     #[test]
     fn lash_polyline_has_its_length() {
-        let pts = lash_polyline(DVec2::ZERO, -1.0, 0.3, 2.5, 8);
+        let pts = lash_polyline(DVec2::ZERO, -1.0, 0.3, 2.5);
         let len: f64 = pts.windows(2).map(|w| (w[1] - w[0]).length()).sum();
         assert!((len - 2.5).abs() < 1e-12);
     }

@@ -172,6 +172,8 @@ pub struct ScaledChromatic {
     gains: Vec<[f32; 3]>,
     /// Summed-area table of this frame's mono PSF, (N + 1)².
     sat: Vec<f64>,
+    /// One blended source row per output row (N × N), so rows run in parallel without allocating.
+    blend: Vec<f32>,
 }
 
 impl ScaledChromatic {
@@ -190,6 +192,7 @@ impl ScaledChromatic {
             xyz_to_rgb,
             gains,
             sat: vec![0.0; (n + 1) * (n + 1)],
+            blend: vec![0.0; n * n],
         }
     }
 
@@ -212,49 +215,54 @@ impl ScaledChromatic {
             .par_chunks_mut(n)
             .zip(g_out.par_chunks_mut(n))
             .zip(b_out.par_chunks_mut(n))
+            .zip(self.blend.par_chunks_mut(n))
             .enumerate()
-            .for_each_init(
-                || (vec![0f32; n], vec![[0f32; 3]; n]),
-                |(blend, xyz), (row, ((r, g), b))| {
-                    xyz.fill([0.0; 3]);
-                    for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
-                        if row < map.lo || row >= map.hi {
-                            continue;
-                        }
-                        // Vertical: blend the two source rows over the columns this wavelength reads.
-                        let i0 = map.index[row] as usize;
-                        let fy = map.frac[row];
-                        let (j_lo, j_hi) = (
-                            map.index[map.lo] as usize,
-                            map.index[map.hi - 1] as usize + 2,
-                        );
-                        let top = &mono[i0 * n + j_lo..i0 * n + j_hi];
-                        let bottom = &mono[(i0 + 1) * n + j_lo..(i0 + 1) * n + j_hi];
-                        for ((out, &a), &b) in blend[j_lo..j_hi].iter_mut().zip(top).zip(bottom) {
-                            *out = a + fy * (b - a);
-                        }
-                        // Horizontal: gather along the blended row and accumulate XYZ.
-                        let (lo, hi) = (map.lo, map.hi);
-                        for ((acc, &j), &f) in xyz[lo..hi]
-                            .iter_mut()
-                            .zip(&map.index[lo..hi])
-                            .zip(&map.frac[lo..hi])
-                        {
-                            let j = j as usize;
-                            let (b0, b1) = (blend[j], blend[j + 1]);
-                            let v = b0 + f * (b1 - b0);
-                            acc[0] += wx * v;
-                            acc[1] += wy * v;
-                            acc[2] += wz * v;
-                        }
+            .for_each(|(row, (((x, y), z), blend))| {
+                // X, Y, Z accumulate in the R, G, B rows and are converted in place at the end.
+                x.fill(0.0);
+                y.fill(0.0);
+                z.fill(0.0);
+                for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
+                    if row < map.lo || row >= map.hi {
+                        continue;
                     }
-                    for (k, &[x, y, z]) in xyz.iter().enumerate() {
-                        r[k] = m[0][0] * x + m[0][1] * y + m[0][2] * z;
-                        g[k] = m[1][0] * x + m[1][1] * y + m[1][2] * z;
-                        b[k] = m[2][0] * x + m[2][1] * y + m[2][2] * z;
+                    // Vertical: blend the two source rows over the columns this wavelength reads.
+                    let i0 = map.index[row] as usize;
+                    let fy = map.frac[row];
+                    let (j_lo, j_hi) = (
+                        map.index[map.lo] as usize,
+                        map.index[map.hi - 1] as usize + 2,
+                    );
+                    let top = &mono[i0 * n + j_lo..i0 * n + j_hi];
+                    let bottom = &mono[(i0 + 1) * n + j_lo..(i0 + 1) * n + j_hi];
+                    for ((out, &a), &b) in blend[j_lo..j_hi].iter_mut().zip(top).zip(bottom) {
+                        *out = a + fy * (b - a);
                     }
-                },
-            );
+                    // Horizontal: gather along the blended row and accumulate XYZ.
+                    let (lo, hi) = (map.lo, map.hi);
+                    let (xs, ys, zs) = (&mut x[lo..hi], &mut y[lo..hi], &mut z[lo..hi]);
+                    for ((((ax, ay), az), &j), &f) in xs
+                        .iter_mut()
+                        .zip(ys.iter_mut())
+                        .zip(zs.iter_mut())
+                        .zip(&map.index[lo..hi])
+                        .zip(&map.frac[lo..hi])
+                    {
+                        let j = j as usize;
+                        let (b0, b1) = (blend[j], blend[j + 1]);
+                        let v = b0 + f * (b1 - b0);
+                        *ax += wx * v;
+                        *ay += wy * v;
+                        *az += wz * v;
+                    }
+                }
+                for ((r, g), b) in x.iter_mut().zip(y.iter_mut()).zip(z.iter_mut()) {
+                    let (vx, vy, vz) = (*r, *g, *b);
+                    *r = m[0][0] * vx + m[0][1] * vy + m[0][2] * vz;
+                    *g = m[1][0] * vx + m[1][1] * vy + m[1][2] * vz;
+                    *b = m[2][0] * vx + m[2][1] * vy + m[2][2] * vz;
+                }
+            });
     }
 }
 

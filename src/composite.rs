@@ -4,7 +4,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::config::GlareConfig;
-use crate::convolve::{FftConvolver, kernel_radius};
+use crate::convolve::{FftConvolver, kernel_radius, overlap_weights};
 use crate::render::HdrImage;
 
 /// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
@@ -43,6 +43,10 @@ pub struct Composite {
     pub convolver: FftConvolver,
     /// Kernel planes (2r + 1)².
     pub kernels: [Vec<f32>; 3],
+    /// PSF → kernel overlap weights along one axis (see `convolve::overlap_weights`).
+    pub weights: Vec<(usize, Vec<f32>)>,
+    /// Resampling scratch, N × (2r + 1).
+    pub scratch: Vec<f32>,
     /// The convolved part of the source, per channel, (W + 2m) × (H + 2m).
     pub bright: [Vec<f32>; 3],
     /// The convolution result, per channel.
@@ -86,6 +90,8 @@ impl Composite {
             glare: glare.clone(),
             convolver: FftConvolver::new(fw, fh, k, 3),
             kernels: plane(k * k),
+            weights: overlap_weights(n, q, r),
+            scratch: vec![0f32; n * k],
             bright: plane(fw * fh),
             convolved: plane(fw * fh),
             output: HdrImage::new(width, height),

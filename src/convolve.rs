@@ -22,7 +22,7 @@ use rustfft::{Fft, FftPlanner};
 /// 1-D area-overlap weights: for each source sample (centred at n/2, width q in target pixels) the
 /// target pixels (centred at r, width 1) it overlaps, as (first target, weights). Weights sum to 1 per
 /// source sample.
-fn overlap_weights(n: usize, q: f64, r: usize) -> Vec<(usize, Vec<f32>)> {
+pub fn overlap_weights(n: usize, q: f64, r: usize) -> Vec<(usize, Vec<f32>)> {
     let c = (n / 2) as f64;
     (0..n)
         .map(|i| {
@@ -47,22 +47,36 @@ pub fn kernel_radius(n: usize, q: f64) -> usize {
 }
 
 /// Resamples an N × N centred PSF plane to a (2r + 1)² centred kernel at `q` image pixels per PSF sample,
-/// area-weighted (energy-conserving). Not normalised.
+/// area-weighted (energy-conserving). Not normalised. Allocates; see [`resample_psf_into`].
 pub fn resample_psf(psf: &[f32], n: usize, q: f64, r: usize) -> Vec<f32> {
     let k = 2 * r + 1;
-    let weights = overlap_weights(n, q, r);
-    // Rows of the PSF → kernel columns, then PSF rows → kernel rows.
-    let mut tmp = vec![0f32; n * k];
+    let (mut tmp, mut kernel) = (vec![0f32; n * k], vec![0f32; k * k]);
+    resample_psf_into(psf, n, &overlap_weights(n, q, r), k, &mut tmp, &mut kernel);
+    kernel
+}
+
+/// [`resample_psf`] with its weights ([`overlap_weights`]) and buffers (N·k and k²) given: no allocation.
+pub fn resample_psf_into(
+    psf: &[f32],
+    n: usize,
+    weights: &[(usize, Vec<f32>)],
+    k: usize,
+    tmp: &mut [f32],
+    kernel: &mut [f32],
+) {
+    tmp.fill(0.0);
+    kernel.fill(0.0);
+    // Along rows: PSF columns → kernel columns.
     for i in 0..n {
         let row = &psf[i * n..(i + 1) * n];
         let out = &mut tmp[i * k..(i + 1) * k];
-        for (s, (j0, w)) in row.iter().zip(&weights) {
+        for (s, (j0, w)) in row.iter().zip(weights) {
             for (t, &wt) in w.iter().enumerate() {
                 out[j0 + t] += s * wt;
             }
         }
     }
-    let mut kernel = vec![0f32; k * k];
+    // Along columns: PSF rows → kernel rows.
     for (i, (j0, w)) in weights.iter().enumerate() {
         let src = &tmp[i * k..(i + 1) * k];
         for (t, &wt) in w.iter().enumerate() {
@@ -72,7 +86,6 @@ pub fn resample_psf(psf: &[f32], n: usize, q: f64, r: usize) -> Vec<f32> {
             }
         }
     }
-    kernel
 }
 
 /// The oracle: direct linear convolution of a w × h plane with a centred k × k kernel (zero outside).

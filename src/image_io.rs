@@ -174,12 +174,8 @@ pub fn log_preview(n: usize, planes: [&[f32]; 3], decades: f32) -> Vec<u8> {
         .fold(0.0f32, f32::max)
         .max(f32::MIN_POSITIVE);
     let mut out = Vec::with_capacity(n * n * 3);
-    for i in 0..n * n {
-        let (r, g, b) = (
-            planes[0][i].max(0.0),
-            planes[1][i].max(0.0),
-            planes[2][i].max(0.0),
-        );
+    for ((&r, &g), &b) in planes[0].iter().zip(planes[1]).zip(planes[2]).take(n * n) {
+        let (r, g, b) = (r.max(0.0), g.max(0.0), b.max(0.0));
         let m = r.max(g).max(b);
         let level = if m > 0.0 {
             ((m / peak).log10() / decades + 1.0).clamp(0.0, 1.0)

@@ -10,7 +10,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::composite::{Composite, SourceFrame};
-use crate::convolve::resample_psf;
+use crate::convolve::resample_psf_into;
 use crate::psf::Psf;
 use crate::scene::luminance;
 
@@ -19,7 +19,8 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
     let Composite {
         size: (w, h),
         margin,
-        q,
+        weights,
+        scratch,
         r,
         glare,
         convolver,
@@ -36,12 +37,10 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
     // The kernel: the PSF on the image's grid, each channel summing to 1.
     *closed = psf.transmitted_mm2 <= 0.0;
     for (c, kernel) in kernels.iter_mut().enumerate() {
-        let resampled = resample_psf(&psf.rgb[c], n, *q, r);
-        let sum: f64 = resampled.iter().map(|&v| f64::from(v)).sum();
+        resample_psf_into(&psf.rgb[c], n, weights, k, scratch, kernel);
+        let sum: f64 = kernel.iter().map(|&v| f64::from(v)).sum();
         let inv = if sum > 0.0 { (1.0 / sum) as f32 } else { 0.0 };
-        for (d, s) in kernel.iter_mut().zip(&resampled) {
-            *d = s * inv;
-        }
+        kernel.iter_mut().for_each(|v| *v *= inv);
     }
     let src = &source.image;
     let (fw, fh) = (src.width, src.height);

@@ -23,9 +23,6 @@ use crate::params::EyeGeometry;
 use crate::psf::{Optics, PsfPlans};
 use crate::resources::Warnings;
 
-/// Segments per lash polyline.
-pub const LASH_SEGMENTS: usize = 8;
-
 /// Rasterises this frame's aperture and field.
 #[allow(clippy::too_many_arguments)]
 pub fn rasterise_aperture(
@@ -94,7 +91,6 @@ pub fn rasterise_aperture(
                 lash.direction_rad,
                 lash.curvature_per_mm,
                 lash.length_mm,
-                LASH_SEGMENTS,
             );
             for w in points.windows(2) {
                 multiply_segment(&g, t, bbox, w[0], w[1], lash.width_mm);

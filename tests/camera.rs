@@ -459,3 +459,33 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
     sim.fast_forward_to(60);
     assert!(sim.state().pupil_mean_mm != first);
 }
+
+#[test]
+fn keyframes_move_the_camera_linearly() {
+    use eyeglare::scene::Keyframe;
+    let mut cam = camera(64, 0.0, 1, LensModel::ThinLens);
+    cam.keyframes = vec![
+        Keyframe {
+            time_s: 1.0,
+            eye: [0.0, 0.0, 0.0],
+            look_at: [0.0, 0.0, -1.0],
+        },
+        Keyframe {
+            time_s: 3.0,
+            eye: [2.0, 0.0, 0.0],
+            look_at: [2.0, 0.0, -1.0],
+        },
+    ];
+    let at = |t: f64| CameraView::at(&cam, t, None, None).eye;
+    assert_eq!(at(0.0), Vec3::ZERO, "clamped before the first key");
+    assert!(
+        (at(2.0) - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-6,
+        "halfway: {:?}",
+        at(2.0)
+    );
+    assert_eq!(
+        at(9.0),
+        Vec3::new(2.0, 0.0, 0.0),
+        "clamped after the last key"
+    );
+}

@@ -527,3 +527,30 @@ fn apply_takes_exr_hdr_png_and_folders() {
     assert!(!base.join("x").exists() && !base.join("y").exists());
     let _ = std::fs::remove_dir_all(base);
 }
+
+#[test]
+fn outputs_do_not_depend_on_the_thread_count() {
+    let base = temp("threads");
+    let (scene, config) = fixture(&base);
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = base.join(format!("t{threads}"));
+        let o = eyeglare()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(render_args(&scene, &config, &out, "6"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut files = frame_files(&out);
+        files.push((
+            "state.csv".into(),
+            std::fs::read(out.join("state.csv")).unwrap(),
+        ));
+        outputs.push(files);
+    }
+    assert_eq!(outputs[0].len(), outputs[1].len());
+    for ((na, a), (_, b)) in outputs[0].iter().zip(&outputs[1]) {
+        assert!(a == b, "{na} differs between 1 and 2 threads");
+    }
+    let _ = std::fs::remove_dir_all(base);
+}
