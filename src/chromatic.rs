@@ -174,6 +174,8 @@ pub struct ScaledChromatic {
     sat: Vec<f64>,
     /// One blended source row per output row (N × N), so rows run in parallel without allocating.
     blend: Vec<f32>,
+    /// XYZ accumulators per output pixel, interleaved (N × N).
+    xyz: Vec<[f32; 3]>,
 }
 
 impl ScaledChromatic {
@@ -193,6 +195,7 @@ impl ScaledChromatic {
             gains,
             sat: vec![0.0; (n + 1) * (n + 1)],
             blend: vec![0.0; n * n],
+            xyz: vec![[0.0; 3]; n * n],
         }
     }
 
@@ -216,12 +219,10 @@ impl ScaledChromatic {
             .zip(g_out.par_chunks_mut(n))
             .zip(b_out.par_chunks_mut(n))
             .zip(self.blend.par_chunks_mut(n))
+            .zip(self.xyz.par_chunks_mut(n))
             .enumerate()
-            .for_each(|(row, (((x, y), z), blend))| {
-                // X, Y, Z accumulate in the R, G, B rows and are converted in place at the end.
-                x.fill(0.0);
-                y.fill(0.0);
-                z.fill(0.0);
+            .for_each(|(row, ((((r, g), b), blend), xyz))| {
+                xyz.fill([0.0; 3]);
                 for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
                     if row < map.lo || row >= map.hi {
                         continue;
@@ -240,27 +241,23 @@ impl ScaledChromatic {
                     }
                     // Horizontal: gather along the blended row and accumulate XYZ.
                     let (lo, hi) = (map.lo, map.hi);
-                    let (xs, ys, zs) = (&mut x[lo..hi], &mut y[lo..hi], &mut z[lo..hi]);
-                    for ((((ax, ay), az), &j), &f) in xs
+                    for ((acc, &j), &f) in xyz[lo..hi]
                         .iter_mut()
-                        .zip(ys.iter_mut())
-                        .zip(zs.iter_mut())
                         .zip(&map.index[lo..hi])
                         .zip(&map.frac[lo..hi])
                     {
                         let j = j as usize;
                         let (b0, b1) = (blend[j], blend[j + 1]);
                         let v = b0 + f * (b1 - b0);
-                        *ax += wx * v;
-                        *ay += wy * v;
-                        *az += wz * v;
+                        acc[0] += wx * v;
+                        acc[1] += wy * v;
+                        acc[2] += wz * v;
                     }
                 }
-                for ((r, g), b) in x.iter_mut().zip(y.iter_mut()).zip(z.iter_mut()) {
-                    let (vx, vy, vz) = (*r, *g, *b);
-                    *r = m[0][0] * vx + m[0][1] * vy + m[0][2] * vz;
-                    *g = m[1][0] * vx + m[1][1] * vy + m[1][2] * vz;
-                    *b = m[2][0] * vx + m[2][1] * vy + m[2][2] * vz;
+                for (k, &[x, y, z]) in xyz.iter().enumerate() {
+                    r[k] = m[0][0] * x + m[0][1] * y + m[0][2] * z;
+                    g[k] = m[1][0] * x + m[1][1] * y + m[1][2] * z;
+                    b[k] = m[2][0] * x + m[2][1] * y + m[2][2] * z;
                 }
             });
     }

@@ -9,8 +9,8 @@
 //!
 //! Convolution: out = img ⊛ K with the kernel centred, computed as IFFT(FFT(img_pad)·FFT(K_pad)) on a
 //! grid padded to at least (W + k − 1) × (H + k − 1), so nothing wraps around an edge; real-to-complex
-//! transforms along rows (realfft), complex along columns (rustfft). Plans and buffers are made once per
-//! size. Channels run in parallel.
+//! transforms along rows (realfft), complex along columns (rustfft, on the transposed half spectrum).
+//! Plans and buffers are made once per size. Channels run in parallel.
 
 use std::sync::Arc;
 
@@ -125,18 +125,21 @@ pub fn smooth_size(n: usize) -> usize {
         .expect("a 5-smooth number exists")
 }
 
-/// One channel's plans and buffers.
+/// One channel's buffers: the row spectra (H_pad × (W_pad/2 + 1)), their transpose for the column pass,
+/// and the kernel's transposed spectrum.
 struct Channel {
-    spectrum: Vec<Complex32>,
-    kernel_spectrum: Vec<Complex32>,
+    rows: Vec<Complex32>,
+    columns: Vec<Complex32>,
+    kernel_columns: Vec<Complex32>,
     real: Vec<f32>,
-    column: Vec<Complex32>,
     scratch_r2c: Vec<Complex32>,
     scratch_c2r: Vec<Complex32>,
     scratch_col: Vec<Complex32>,
 }
 
 /// FFT convolution of w × h planes with centred kernels of side ≤ k, plans and buffers made once.
+/// Rows are real-to-complex transforms; the column pass transposes the half spectrum so that all its
+/// FFTs run as one batched, contiguous call.
 pub struct FftConvolver {
     /// Image width.
     pub w: usize,
@@ -166,10 +169,10 @@ impl FftConvolver {
         let half = pw / 2 + 1;
         let zero = Complex32::new(0.0, 0.0);
         let make = || Channel {
-            spectrum: vec![zero; half * ph],
-            kernel_spectrum: vec![zero; half * ph],
+            rows: vec![zero; half * ph],
+            columns: vec![zero; half * ph],
+            kernel_columns: vec![zero; half * ph],
             real: vec![0.0; pw],
-            column: vec![zero; ph],
             scratch_r2c: r2c.make_scratch_vec(),
             scratch_c2r: c2r.make_scratch_vec(),
             scratch_col: vec![
@@ -210,61 +213,47 @@ impl FftConvolver {
         let (w, h, (pw, ph)) = (self.w, self.h, self.padded);
         let (r2c, c2r, col_fwd, col_inv) = (&self.r2c, &self.c2r, &self.col_fwd, &self.col_inv);
         let r = k / 2;
+        let half = pw / 2 + 1;
+        // 2-D forward transform of a zero-padded sw × sh plane into `columns` (transposed: half × ph).
+        let forward = |ch: &mut Channel, src: &[f32], sw: usize, sh: usize, kernel: bool| {
+            let zero = Complex32::new(0.0, 0.0);
+            for y in 0..ph {
+                let row = &mut ch.rows[y * half..(y + 1) * half];
+                if y < sh {
+                    ch.real.fill(0.0);
+                    ch.real[..sw].copy_from_slice(&src[y * sw..(y + 1) * sw]);
+                    r2c.process_with_scratch(&mut ch.real, row, &mut ch.scratch_r2c)
+                        .expect("sizes fixed at planning");
+                } else {
+                    row.fill(zero);
+                }
+            }
+            let target = if kernel {
+                &mut ch.kernel_columns
+            } else {
+                &mut ch.columns
+            };
+            transpose::transpose(&ch.rows, target, half, ph);
+            col_fwd.process_with_scratch(target, &mut ch.scratch_col);
+        };
         self.channels
             .par_iter_mut()
             .zip(images)
             .zip(kernels)
             .zip(out)
             .for_each(|(((ch, image), kernel), out)| {
-                let half = pw / 2 + 1;
-                // Forward transform of a zero-padded plane placed with its origin at (ox, oy).
-                let forward =
-                    |ch: &mut Channel, src: &[f32], sw: usize, sh: usize, into_kernel: bool| {
-                        let target = if into_kernel {
-                            &mut ch.kernel_spectrum
-                        } else {
-                            &mut ch.spectrum
-                        };
-                        for y in 0..ph {
-                            ch.real.fill(0.0);
-                            if y < sh {
-                                ch.real[..sw].copy_from_slice(&src[y * sw..(y + 1) * sw]);
-                            }
-                            r2c.process_with_scratch(
-                                &mut ch.real,
-                                &mut target[y * half..(y + 1) * half],
-                                &mut ch.scratch_r2c,
-                            )
-                            .expect("sizes fixed at planning");
-                        }
-                        for x in 0..half {
-                            for y in 0..ph {
-                                ch.column[y] = target[y * half + x];
-                            }
-                            col_fwd.process_with_scratch(&mut ch.column, &mut ch.scratch_col);
-                            for y in 0..ph {
-                                target[y * half + x] = ch.column[y];
-                            }
-                        }
-                    };
                 forward(ch, image, w, h, false);
                 forward(ch, kernel, k, k, true);
-                for (s, kk) in ch.spectrum.iter_mut().zip(&ch.kernel_spectrum) {
+                for (s, kk) in ch.columns.iter_mut().zip(&ch.kernel_columns) {
                     *s *= kk;
                 }
-                // Inverse: columns, then rows back to real; the kernel centre (r, r) shifts the result.
-                for x in 0..half {
-                    for y in 0..ph {
-                        ch.column[y] = ch.spectrum[y * half + x];
-                    }
-                    col_inv.process_with_scratch(&mut ch.column, &mut ch.scratch_col);
-                    for y in 0..ph {
-                        ch.spectrum[y * half + x] = ch.column[y];
-                    }
-                }
+                // Inverse: the batched column pass, transpose back, then rows back to real; the kernel centre
+                // (r, r) shifts the result.
+                col_inv.process_with_scratch(&mut ch.columns, &mut ch.scratch_col);
+                transpose::transpose(&ch.columns, &mut ch.rows, ph, half);
                 let norm = 1.0 / (pw * ph) as f32;
                 for y in 0..h {
-                    let row = &mut ch.spectrum[(y + r) * half..(y + r + 1) * half];
+                    let row = &mut ch.rows[(y + r) * half..(y + r + 1) * half];
                     // The DC and Nyquist bins of a real signal's spectrum have no imaginary part.
                     row[0].im = 0.0;
                     if pw % 2 == 0 {
