@@ -77,19 +77,23 @@ pub fn psf_exr_bytes(
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(list),
     );
+    encode_layer(layer, path)
+}
+
+/// Encodes one float32 layer as EXR bytes with its header attributes in a canonical order.
+fn encode_layer(layer: Layer<AnyChannels<FlatSamples>>, path: &Path) -> Result<Vec<u8>, Error> {
+    let encode = |message: String| Error::Encode {
+        path: path.to_path_buf(),
+        message,
+    };
     let mut bytes = Cursor::new(Vec::new());
     Image::from_layer(layer)
         .write()
         .to_buffered(&mut bytes)
-        .map_err(|e| Error::Encode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| encode(e.to_string()))?;
     let mut bytes = bytes.into_inner();
-    sort_header_attributes(&mut bytes).ok_or_else(|| Error::Encode {
-        path: path.to_path_buf(),
-        message: "unexpected EXR header layout".into(),
-    })?;
+    sort_header_attributes(&mut bytes)
+        .ok_or_else(|| encode("unexpected EXR header layout".into()))?;
     Ok(bytes)
 }
 
@@ -329,36 +333,7 @@ pub fn hdr_exr_bytes(
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(list),
     );
-    let mut bytes = Cursor::new(Vec::new());
-    Image::from_layer(layer)
-        .write()
-        .to_buffered(&mut bytes)
-        .map_err(|e| Error::Encode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-    let mut bytes = bytes.into_inner();
-    sort_header_attributes(&mut bytes).ok_or_else(|| Error::Encode {
-        path: path.to_path_buf(),
-        message: "unexpected EXR header layout".into(),
-    })?;
-    Ok(bytes)
-}
-
-/// A quick display mapping of an HDR image: exposure so the log-average luminance maps to 0.18, then
-/// x/(1 + x) per channel and sRGB encoding.
-pub fn quick_tone_map(image: &crate::render::HdrImage) -> Vec<u8> {
-    let scale = (0.18 / image.log_average_luminance()) as f32;
-    image
-        .rgb
-        .iter()
-        .flat_map(|p| {
-            p.map(|v| {
-                let x = (v * scale).max(0.0);
-                (srgb_encode(x / (1.0 + x)) * 255.0).round() as u8
-            })
-        })
-        .collect()
+    encode_layer(layer, path)
 }
 
 /// Reads an input frame for `apply`: OpenEXR (R, G, B channels, linear, taken as cd/m²), Radiance .hdr

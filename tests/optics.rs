@@ -26,6 +26,17 @@ fn random_field(n: usize, seed: u64) -> Vec<Complex32> {
     (0..n * n).map(|_| Complex32::new(next(), next())).collect()
 }
 
+/// The largest |fast − slow| over the largest |slow|.
+fn max_error_of_peak(fast: &[Complex32], slow: &[rustfft::num_complex::Complex64]) -> f64 {
+    let peak = slow.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let err = fast
+        .iter()
+        .zip(slow)
+        .map(|(a, b)| ((f64::from(a.re) - b.re).powi(2) + (f64::from(a.im) - b.im).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    err / peak
+}
+
 #[test]
 fn fft_equals_the_naive_dft() {
     for n in [8usize, 12, 16, 24, 32] {
@@ -33,19 +44,8 @@ fn fft_equals_the_naive_dft() {
         let mut fast = field.clone();
         Fft2::new(n).forward(&mut fast);
         let slow = naive_dft2(&field, n);
-        let peak = slow.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let err = fast
-            .iter()
-            .zip(&slow)
-            .map(|(a, b)| {
-                ((f64::from(a.re) - b.re).powi(2) + (f64::from(a.im) - b.im).powi(2)).sqrt()
-            })
-            .fold(0.0, f64::max);
-        assert!(
-            err / peak < 1e-5,
-            "N = {n}: max error {:.2e} of peak",
-            err / peak
-        );
+        let err = max_error_of_peak(&fast, &slow);
+        assert!(err < 1e-5, "N = {n}: max error {err:.2e} of peak");
     }
 }
 
@@ -56,18 +56,10 @@ fn chirp_z_equals_the_naive_scaled_dft() {
         let mut fast = field.clone();
         ScaledDft::new(n, alpha).transform(&mut fast);
         let slow = naive_scaled_dft2(&field, n, alpha);
-        let peak = slow.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let err = fast
-            .iter()
-            .zip(&slow)
-            .map(|(a, b)| {
-                ((f64::from(a.re) - b.re).powi(2) + (f64::from(a.im) - b.im).powi(2)).sqrt()
-            })
-            .fold(0.0, f64::max);
+        let err = max_error_of_peak(&fast, &slow);
         assert!(
-            err / peak < 1e-5,
-            "N = {n}, α = {alpha}: max error {:.2e} of peak",
-            err / peak
+            err < 1e-5,
+            "N = {n}, α = {alpha}: max error {err:.2e} of peak"
         );
     }
 }
