@@ -341,10 +341,13 @@ pub fn glare_series(
         });
     }
     prepare_output(out, options)?;
-    std::fs::create_dir_all(out.join("psf")).map_err(|e| Error::Write {
-        path: out.join("psf"),
-        source: e,
-    })?;
+    if !glare.no_glare {
+        let psf_dir = out.join("psf");
+        std::fs::create_dir_all(&psf_dir).map_err(|e| Error::Write {
+            path: psf_dir.clone(),
+            source: e,
+        })?;
+    }
     let files = |f: u64| {
         let mut v = vec![
             out.join(format!("frame_{f:04}.exr")),

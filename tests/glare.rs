@@ -321,7 +321,10 @@ fn render_args<'a>(
 fn frame_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     for sub in [dir.to_path_buf(), dir.join("psf")] {
-        for e in std::fs::read_dir(&sub).unwrap().flatten() {
+        let Ok(entries) = std::fs::read_dir(&sub) else {
+            continue;
+        };
+        for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             if (name.starts_with("frame_") || name.starts_with("psf_")) && e.path().is_file() {
                 files.push((name, std::fs::read(e.path()).unwrap()));
