@@ -339,7 +339,7 @@ fn frame_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn resume_after_kill_and_shards_are_byte_identical() {
     let base = temp("resume");
     let (scene, config) = fixture(&base);
-    let frames = "30";
+    let frames = "60";
     // The uninterrupted reference.
     let reference = base.join("reference");
     let o = eyeglare()
@@ -348,11 +348,11 @@ fn resume_after_kill_and_shards_are_byte_identical() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let expected = frame_files(&reference);
-    assert_eq!(expected.len(), 90, "30 frames: frame EXR + PNG and the PSF");
+    assert_eq!(expected.len(), 180, "60 frames: frame EXR + PNG and the PSF");
     // Killed with SIGKILL at several moments, resumed each time.
     let killed = base.join("killed");
     let mut kills = 0;
-    for (attempt, wait_ms) in [150u64, 400, 250].iter().enumerate() {
+    for (attempt, wait_ms) in [120u64, 500, 300].iter().enumerate() {
         let mut args = render_args(&scene, &config, &killed, frames);
         if attempt > 0 {
             args.push("--resume".into());
@@ -386,8 +386,8 @@ fn resume_after_kill_and_shards_are_byte_identical() {
             .flatten()
             .all(|e| !e.file_name().to_string_lossy().contains(".tmp-"))
     );
-    // Shards 0..11 and 11..30 rendered separately equal the full run.
-    for (name, range) in [("shard_a", "0..11"), ("shard_b", "11..30")] {
+    // Shards 0..23 and 23..60 rendered separately equal the full run.
+    for (name, range) in [("shard_a", "0..23"), ("shard_b", "23..60")] {
         let mut args = render_args(&scene, &config, &base.join(name), frames);
         args.extend(["--frame-range".into(), range.into()]);
         let o = eyeglare().args(&args).output().unwrap();
