@@ -47,6 +47,8 @@ enum Command {
     Apply(ApplyArgs),
     /// Print each part's share of the light scattered out of the diffraction core.
     ScatterBudget(BudgetArgs),
+    /// Print a table of per-frame medians of every stage on this machine.
+    Bench(BenchArgs),
     /// The main job on embedded defaults: 2 s of the demo night street at 24 fps with glare, into out/demo.
     Demo(DemoArgs),
 }
@@ -154,6 +156,22 @@ struct BudgetArgs {
     /// Config file (TOML); see `eyeglare config`.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct BenchArgs {
+    /// Config file (TOML); its aperture.grid sets the PSF size.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Frame width for the glare and ray-cast stages, pixels, 16..=16384.
+    #[arg(long, default_value_t = 1920)]
+    width: usize,
+    /// Frame height, pixels, 16..=16384.
+    #[arg(long, default_value_t = 1080)]
+    height: usize,
+    /// Timed runs per stage (median), 3..=1000.
+    #[arg(long, default_value_t = 15)]
+    runs: usize,
 }
 
 #[derive(Args, Debug)]
@@ -321,6 +339,33 @@ fn run(cli: Cli) -> Result<(), Error> {
                     100.0 * r.share
                 );
             }
+            Ok(())
+        }
+        Some(Command::Bench(args)) => {
+            let config = match &args.config {
+                Some(path) => Config::load(path)?,
+                None => Config::default(),
+            };
+            for (flag, v, lo, hi) in [
+                ("--width", args.width, 16, 16384),
+                ("--height", args.height, 16, 16384),
+                ("--runs", args.runs, 3, 1000),
+            ] {
+                if !(lo..=hi).contains(&v) {
+                    return Err(cli_error(
+                        flag,
+                        flag.trim_start_matches("--"),
+                        v.to_string(),
+                        &format!("{lo}..={hi}"),
+                    ));
+                }
+            }
+            let rows =
+                crate::stage_timing::time_stages(&config, args.width, args.height, args.runs)?;
+            print!(
+                "{}",
+                crate::stage_timing::table(&rows, rayon::current_num_threads())
+            );
             Ok(())
         }
         Some(Command::Demo(args)) => demo(&args.out, args.quiet),

@@ -48,6 +48,7 @@ pub mod scene;
 pub mod schedule;
 pub mod sequence;
 pub mod spectrum;
+pub mod stage_timing;
 pub mod state;
 #[path = "../systems/mod.rs"]
 pub mod systems;

@@ -377,3 +377,39 @@ fn psf_series_is_deterministic_and_checks_its_grid() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn bench_prints_a_table_of_every_stage() {
+    let dir = temp_dir("bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("small.toml");
+    std::fs::write(&config, "[aperture]\ngrid = 128\n").unwrap();
+    let o = eyeglare(&[
+        "bench",
+        "--config",
+        config.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--runs",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    for stage in [
+        "dynamics",
+        "rasterise aperture (128²)",
+        "FFT PSF",
+        "32-λ RGB PSF",
+        "convolve glare (64 x 48)",
+        "whole glare frame",
+        "ray cast",
+    ] {
+        assert!(text.contains(stage), "{stage} missing from\n{text}");
+    }
+    let o = eyeglare(&["bench", "--runs", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--runs"));
+    let _ = std::fs::remove_dir_all(dir);
+}

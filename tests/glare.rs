@@ -348,7 +348,11 @@ fn resume_after_kill_and_shards_are_byte_identical() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let expected = frame_files(&reference);
-    assert_eq!(expected.len(), 180, "60 frames: frame EXR + PNG and the PSF");
+    assert_eq!(
+        expected.len(),
+        180,
+        "60 frames: frame EXR + PNG and the PSF"
+    );
     // Killed with SIGKILL at several moments, resumed each time.
     let killed = base.join("killed");
     let mut kills = 0;
