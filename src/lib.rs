@@ -1,21 +1,24 @@
-//! eyeglare: a dynamic anatomical human eye, as ECS entities, that produces the glare it sees.
+//! eyeglare: a dynamic anatomical human eye, as ECS entities, and the glare it sees.
 //!
 //! Each frame the systems in `systems/` step the pupil (adaptation and hippus), the lids and lashes
 //! (blinks, squints, flinches), the lens (a mass–spring grid carrying particles) and the vitreous (a damped
-//! body pushed by saccades). Physics and sources are in each module's doc comment.
+//! body pushed by saccades); rasterise every part into one pupil-plane aperture; FFT it into the eye's PSF
+//! and its 32-wavelength colour PSF; ray-cast a scene; and convolve the frame with that frame's PSF.
+//! Stages are one [`Stage`] set ordered in [`build_schedule`]. Physics and sources are in each module's
+//! doc comment.
 //!
 //! ```
-//! use eyeglare::{Config, Simulation};
+//! use eyeglare::{Config, Simulation, psf::{Psf, insert_optics}};
 //!
 //! let mut config = Config::default();
-//! config.adaptation.luminance_cd_m2 = 100.0; // a bright field, cd/m²
-//! let mut eye = Simulation::new(&config);
-//! for _ in 0..24 {
-//!     eye.step(); // one frame at config.run.fps
-//! }
-//! let state = eye.state();
-//! assert!((1.5..=9.0).contains(&state.pupil_mm));
-//! println!("t = {:.2} s, pupil {:.2} mm, defocus {:.3} D", state.time_s, state.pupil_mm, state.defocus_d);
+//! config.aperture.grid = 128; // PSF samples per side
+//! let mut eye = Simulation::new(&config); // a bevy_ecs World + the per-frame Schedule
+//! insert_optics(&mut eye.world, &config, false).unwrap(); // enable the Aperture and Psf stages
+//! let state = eye.step().clone(); // one frame of 1/fps
+//! let psf = eye.world.resource::<Psf>();
+//! let total: f32 = psf.mono.iter().sum();
+//! assert!((total - 1.0).abs() < 1e-4 && (1.5..=9.0).contains(&state.pupil_mm));
+//! println!("pupil {:.2} mm, {:.5}°/sample", state.pupil_mm, psf.degrees_per_pixel);
 //! ```
 
 #![forbid(unsafe_code)]
