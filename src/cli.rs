@@ -213,7 +213,14 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("eyeglare: error: {e}");
+            // One line, whatever a library's message holds.
+            let message: Vec<String> = e
+                .to_string()
+                .lines()
+                .map(|l| l.trim().to_string())
+                .filter(|l| !l.is_empty())
+                .collect();
+            eprintln!("eyeglare: error: {}", message.join(" "));
             e.exit_code()
         }
     }
