@@ -194,6 +194,25 @@ pub fn log_preview(n: usize, planes: [&[f32]; 3], decades: f32) -> Vec<u8> {
     out
 }
 
+/// Refuses an EXR whose header cannot be read or whose first layer is empty or larger than
+/// `MAX_IMAGE_SIDE`, before any pixel is decoded (no allocation from a hostile size field).
+fn check_exr_size(path: &Path, bad: &dyn Fn(String) -> Error) -> Result<(), Error> {
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+    let size = meta
+        .headers
+        .first()
+        .map(|h| h.layer_size)
+        .ok_or_else(|| bad("EXR without layers".into()))?;
+    if size.0 == 0 || size.1 == 0 || size.0 > MAX_IMAGE_SIDE || size.1 > MAX_IMAGE_SIDE {
+        return Err(bad(format!(
+            "size {}x{}: allowed sides 1..={MAX_IMAGE_SIDE}",
+            size.0, size.1
+        )));
+    }
+    Ok(())
+}
+
 /// Reads a grey aperture image (PNG: luminance / max code; EXR: the Y channel, else R, else the first)
 /// and resamples it bilinearly to `n` × `n` over the whole grid. Values are clamped to 0..=1.
 pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
@@ -202,19 +221,7 @@ pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
     let (w, h, grey) = if is_exr {
-        let meta = exr::meta::MetaData::read_from_file(path, false)
-            .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
-        let size = meta
-            .headers
-            .first()
-            .map(|h| h.layer_size)
-            .ok_or_else(|| bad("no layers".into()))?;
-        if size.0 == 0 || size.1 == 0 || size.0 > MAX_IMAGE_SIDE || size.1 > MAX_IMAGE_SIDE {
-            return Err(bad(format!(
-                "size {}x{}: allowed sides 1..={MAX_IMAGE_SIDE}",
-                size.0, size.1
-            )));
-        }
+        check_exr_size(path, &bad)?;
         let image = read_first_flat_layer_from_file(path)
             .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
         let layer = image.layer_data;
@@ -345,19 +352,7 @@ pub fn load_input_frame(path: &Path, peak_cd_m2: f64) -> Result<crate::render::H
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if ext == "exr" {
-        let meta = exr::meta::MetaData::read_from_file(path, false)
-            .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
-        let size = meta
-            .headers
-            .first()
-            .map(|h| h.layer_size)
-            .ok_or_else(|| bad("EXR without layers".into()))?;
-        if size.0 == 0 || size.1 == 0 || size.0 > MAX_IMAGE_SIDE || size.1 > MAX_IMAGE_SIDE {
-            return Err(bad(format!(
-                "size {}x{}: allowed sides 1..={MAX_IMAGE_SIDE}",
-                size.0, size.1
-            )));
-        }
+        check_exr_size(path, &bad)?;
         let image = read_first_rgba_layer_from_file(
             path,
             |resolution, _| {
