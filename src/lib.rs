@@ -40,6 +40,7 @@ pub mod eye;
 pub mod fft2;
 pub mod image_io;
 pub mod io;
+pub mod memory;
 pub mod noise;
 pub mod params;
 pub mod plot;

@@ -169,6 +169,7 @@ pub fn psf_series(
     psf_options: PsfOptions,
     options: &RunOptions,
 ) -> Result<(), Error> {
+    crate::memory::check_fits(crate::memory::estimate_bytes(config, None, 0), "psf")?;
     let mut sim = Simulation::new(config);
     insert_optics(&mut sim.world, config, psf_options.mono)?;
     prepare_output(out, options)?;
@@ -280,6 +281,11 @@ pub fn glare_series(
     let mut sim;
     let (width, height, vfov, with_margin, inputs, peak) = match source {
         FrameSource::Scene(scene) => {
+            let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+            let margin = config.glare.max_margin_px as usize;
+            let estimate =
+                crate::memory::estimate_bytes(&config, Some((w, h, margin)), scene.triangles.len());
+            crate::memory::check_fits(estimate, "render")?;
             let renderer = Renderer::new(*scene);
             let camera = renderer.scene.camera.clone();
             if camera.eye_mode {
@@ -322,6 +328,10 @@ pub fn glare_series(
         }
     };
     if !glare.no_glare {
+        if !inputs.is_empty() {
+            let estimate = crate::memory::estimate_bytes(&config, Some((width, height, 0)), 0);
+            crate::memory::check_fits(estimate, "apply")?;
+        }
         insert_optics(&mut sim.world, &config, false)?;
         let (n, dpp) = {
             let psf = sim.world.resource::<Psf>();

@@ -227,3 +227,52 @@ fn malformed_aperture_images_and_spectra_are_refused() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn runs_that_cannot_fit_or_write_are_refused() {
+    let dir = temp("limits");
+    // 4096² exact mode with 400 wavelengths needs ~100 GiB: refused before allocating, with the estimate.
+    let config = dir.join("huge.toml");
+    std::fs::write(
+        &config,
+        "[aperture]\ngrid = 4096\n[optics]\nchromatic = \"exact\"\nwavelengths = 400\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let args: Vec<String> = [
+        "psf",
+        "--frames",
+        "1",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    check(&args, &out, &["needs about", "GiB", "available"]);
+    // An output path that is a file.
+    let file = dir.join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .args([
+            "psf",
+            "--frames",
+            "1",
+            "--grid",
+            "64",
+            "--out",
+            file.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("a_file") && err.contains("not a folder"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&file).unwrap(), b"x");
+    let _ = std::fs::remove_dir_all(dir);
+}

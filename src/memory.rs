@@ -1,0 +1,76 @@
+//! The memory a run needs, estimated from its sizes before anything large is allocated, and checked
+//! against what the machine has (`MemAvailable` in /proc/meminfo), so a run that cannot fit is refused
+//! with the estimate in the message instead of dying half-way.
+//!
+//! The estimate counts the per-run buffers: the aperture grid (transmission, field, static map: 16 B per
+//! sample), the PSF planes and plans (mono, RGB, FFT work, chromatic scratch and summed-area table: about
+//! 56 B per sample, plus 24 B per sample for the exact mode's XYZ planes and 16 B per sample and
+//! wavelength for its chirp-z plans), the frame with its margin (source, bright and convolved planes:
+//! 36 B per pixel), the convolver (3 channels × 2 spectra of (W_pad/2 + 1) × H_pad complex: 48 B per padded
+//! half-pixel) and the rendered scene (about 200 B per triangle for triangles, BVH and prepared copies).
+
+use crate::config::{Chromatic, Config};
+use crate::error::Error;
+
+/// Bytes a run with PSFs of `config` and frames of `frame` (width, height, margin) needs, roughly.
+pub fn estimate_bytes(
+    config: &Config,
+    frame: Option<(usize, usize, usize)>,
+    triangles: usize,
+) -> u64 {
+    let n = u64::from(config.aperture.grid);
+    let samples = n * n;
+    let mut bytes = samples * 16 + samples * 56;
+    if config.optics.chromatic == Chromatic::Exact {
+        bytes += samples * 24 + samples * 16 * u64::from(config.optics.wavelengths);
+    }
+    if let Some((w, h, m)) = frame {
+        let (fw, fh) = ((w + 2 * m) as u64, (h + 2 * m) as u64);
+        bytes += fw * fh * 36 + (w * h) as u64 * 12;
+        let (pw, ph) = (fw + 2 * m as u64 + 1, fh + 2 * m as u64 + 1);
+        bytes += 3 * 2 * (pw / 2 + 1) * ph * 8;
+    }
+    bytes + triangles as u64 * 200
+}
+
+/// `MemAvailable` of this machine in bytes, if known.
+pub fn available_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses a run whose estimate exceeds the available memory.
+pub fn check_fits(estimate: u64, what: &str) -> Result<(), Error> {
+    match available_bytes() {
+        Some(available) if estimate > available => Err(Error::Usage(format!(
+            "{what}: needs about {:.1} GiB, allowed at most the {:.1} GiB this machine has available \
+             (lower aperture.grid, the frame size or glare.max_margin_px)",
+            estimate as f64 / (1u64 << 30) as f64,
+            available as f64 / (1u64 << 30) as f64
+        ))),
+        _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimates_grow_with_the_sizes_and_a_huge_run_is_refused() {
+        let mut c = Config::default();
+        let small = estimate_bytes(&c, Some((960, 540, 12)), 3000);
+        c.aperture.grid = 4096;
+        let big = estimate_bytes(&c, Some((16384, 16384, 256)), 3000);
+        assert!(big > 50 * small, "{small} vs {big}");
+        assert!(
+            check_fits(u64::MAX / 2, "test run")
+                .unwrap_err()
+                .to_string()
+                .contains("needs about")
+        );
+        assert!(check_fits(small, "test run").is_ok());
+    }
+}
