@@ -80,12 +80,26 @@ pub fn psf_exr_bytes(
     encode_layer(layer, path)
 }
 
-/// Encodes one float32 layer as EXR bytes with its header attributes in a canonical order.
+/// Encodes one float32 layer as EXR bytes with its header attributes in a canonical order; refuses
+/// non-finite samples.
 fn encode_layer(layer: Layer<AnyChannels<FlatSamples>>, path: &Path) -> Result<Vec<u8>, Error> {
     let encode = |message: String| Error::Encode {
         path: path.to_path_buf(),
         message,
     };
+    // A NaN or infinite sample is a bug upstream: the frame is refused, loudly, instead of written.
+    for channel in &layer.channel_data.list {
+        if let Some(i) = channel
+            .sample_data
+            .values_as_f32()
+            .position(|v| !v.is_finite())
+        {
+            return Err(encode(format!(
+                "channel {} has a non-finite value at sample {i}: refusing to write it",
+                channel.name
+            )));
+        }
+    }
     let mut bytes = Cursor::new(Vec::new());
     Image::from_layer(layer)
         .write()
@@ -422,5 +436,27 @@ pub fn srgb_decode(v: f32) -> f32 {
         v / 12.92
     } else {
         ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_frames_are_refused_not_written() {
+        let mut img = crate::render::HdrImage::new(4, 4);
+        img.rgb[5] = [0.0, f32::INFINITY, 0.0];
+        let err = hdr_exr_bytes(&img, 3, 0.1, Path::new("frame_0003.exr"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("frame_0003.exr")
+                && err.contains("non-finite")
+                && err.contains("channel G"),
+            "{err}"
+        );
+        img.rgb[5] = [0.0, 1.0, 0.0];
+        assert!(hdr_exr_bytes(&img, 3, 0.1, Path::new("frame_0003.exr")).is_ok());
     }
 }

@@ -130,13 +130,20 @@ fn malformed_aperture_images_and_spectra_are_refused() {
     image::GrayImage::new(32, 16).save(&wide).unwrap();
     let nan = dir.join("nan.exr");
     {
-        let mut img = eyeglare::render::HdrImage::new(8, 8);
-        img.rgb[3] = [f32::NAN; 3];
-        std::fs::write(
-            &nan,
-            eyeglare::image_io::hdr_exr_bytes(&img, 0, 0.0, &nan).unwrap(),
-        )
-        .unwrap();
+        // Written with the exr crate directly: eyeglare's own writers refuse non-finite samples.
+        use exr::prelude::*;
+        let mut values = vec![0.5f32; 64];
+        values[3] = f32::NAN;
+        let layer = Layer::new(
+            (8, 8),
+            LayerAttributes::named("y"),
+            Encoding::UNCOMPRESSED,
+            AnyChannels::sort(smallvec::smallvec![AnyChannel::new(
+                "Y",
+                FlatSamples::F32(values)
+            )]),
+        );
+        Image::from_layer(layer).write().to_file(&nan).unwrap();
     }
     let broken = dir.join("broken.png");
     std::fs::write(&broken, b"\x89PNG\r\n\x1a\n").unwrap();
