@@ -227,6 +227,36 @@ fn check_exr_size(path: &Path, bad: &dyn Fn(String) -> Error) -> Result<(), Erro
     Ok(())
 }
 
+/// Opens a PNG, JPEG or Radiance HDR once, refuses sides outside 1..=`MAX_IMAGE_SIDE` from its header
+/// (before decoding pixels), then decodes it; returns the image and its detected format.
+fn decode_image(
+    path: &Path,
+    bad: &dyn Fn(String) -> Error,
+) -> Result<(image::DynamicImage, Option<image::ImageFormat>), Error> {
+    use image::ImageDecoder;
+    let read = |e| Error::Read {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let reader = image::ImageReader::open(path)
+        .map_err(read)?
+        .with_guessed_format()
+        .map_err(read)?;
+    let format = reader.format();
+    let decoder = reader
+        .into_decoder()
+        .map_err(|e| bad(format!("not a readable image ({e})")))?;
+    let (w, h) = decoder.dimensions();
+    if w == 0 || h == 0 || w as usize > MAX_IMAGE_SIDE || h as usize > MAX_IMAGE_SIDE {
+        return Err(bad(format!(
+            "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
+        )));
+    }
+    let img = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| bad(format!("not a readable image ({e})")))?;
+    Ok((img, format))
+}
+
 /// Reads a grey aperture image (PNG: luminance / max code; EXR: the Y channel, else R, else the first)
 /// and resamples it bilinearly to `n` × `n` over the whole grid. Values are clamped to 0..=1.
 pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
@@ -248,36 +278,8 @@ pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
         let values: Vec<f32> = pick.sample_data.values_as_f32().collect();
         (layer.size.0, layer.size.1, values)
     } else {
-        let reader = image::ImageReader::open(path)
-            .map_err(|e| Error::Read {
-                path: path.to_path_buf(),
-                source: e,
-            })?
-            .with_guessed_format()
-            .map_err(|e| Error::Read {
-                path: path.to_path_buf(),
-                source: e,
-            })?;
-        let (w, h) = reader
-            .into_dimensions()
-            .map_err(|e| bad(format!("not a readable image ({e})")))?;
-        if w == 0 || h == 0 || w as usize > MAX_IMAGE_SIDE || h as usize > MAX_IMAGE_SIDE {
-            return Err(bad(format!(
-                "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
-            )));
-        }
-        let img = image::ImageReader::open(path)
-            .map_err(|e| Error::Read {
-                path: path.to_path_buf(),
-                source: e,
-            })?
-            .with_guessed_format()
-            .map_err(|e| Error::Read {
-                path: path.to_path_buf(),
-                source: e,
-            })?
-            .decode()
-            .map_err(|e| bad(format!("not a readable image ({e})")))?;
+        let (img, _) = decode_image(path, &bad)?;
+        let (w, h) = (img.width(), img.height());
         let luma = img.to_luma32f();
         (w as usize, h as usize, luma.into_raw())
     };
@@ -383,26 +385,8 @@ pub fn load_input_frame(path: &Path, peak_cd_m2: f64) -> Result<crate::render::H
         let (w, pixels) = image.layer_data.channel_data.pixels;
         (w, pixels.len() / w.max(1), pixels)
     } else {
-        let reader = image::ImageReader::open(path)
-            .map_err(|e| Error::Read {
-                path: path.to_path_buf(),
-                source: e,
-            })?
-            .with_guessed_format()
-            .map_err(|e| Error::Read {
-                path: path.to_path_buf(),
-                source: e,
-            })?;
-        let format = reader.format();
-        let img = reader
-            .decode()
-            .map_err(|e| bad(format!("not a readable image ({e})")))?;
+        let (img, format) = decode_image(path, &bad)?;
         let (w, h) = (img.width() as usize, img.height() as usize);
-        if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
-            return Err(bad(format!(
-                "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
-            )));
-        }
         let linear = format == Some(image::ImageFormat::Hdr);
         let data = img.to_rgb32f();
         let scale = if linear { 1.0 } else { peak_cd_m2 as f32 };
