@@ -11,7 +11,7 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-fn check(args: &[String], out: &Path, fragments: &[&str]) {
+fn check(args: &[&str], out: &Path, fragments: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
         .args(args)
         .output()
@@ -105,7 +105,7 @@ fn malformed_images_are_refused() {
         let path = dir.join(name);
         std::fs::write(&path, bytes).unwrap();
         let out = dir.join(format!("out-{name}"));
-        let args: Vec<String> = [
+        let args = [
             "apply",
             path.to_str().unwrap(),
             "--vfov-deg",
@@ -114,10 +114,7 @@ fn malformed_images_are_refused() {
             "2",
             "--out",
             out.to_str().unwrap(),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+        ];
         check(&args, &out, &fragments);
     }
     let _ = std::fs::remove_dir_all(dir);
@@ -155,7 +152,7 @@ fn malformed_aperture_images_and_spectra_are_refused() {
         (&missing, vec!["missing.png", "cannot read"]),
     ] {
         let out = dir.join("out");
-        let args: Vec<String> = [
+        let args = [
             "psf",
             "--frames",
             "1",
@@ -165,10 +162,7 @@ fn malformed_aperture_images_and_spectra_are_refused() {
             image.to_str().unwrap(),
             "--out",
             out.to_str().unwrap(),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+        ];
         check(&args, &out, &fragments);
     }
     // Spectrum CSVs.
@@ -216,7 +210,7 @@ fn malformed_aperture_images_and_spectra_are_refused() {
         )
         .unwrap();
         let out = dir.join("out");
-        let args: Vec<String> = [
+        let args = [
             "psf",
             "--frames",
             "1",
@@ -226,10 +220,7 @@ fn malformed_aperture_images_and_spectra_are_refused() {
             config.to_str().unwrap(),
             "--out",
             out.to_str().unwrap(),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+        ];
         check(&args, &out, &fragments);
     }
     let _ = std::fs::remove_dir_all(dir);
@@ -246,7 +237,7 @@ fn runs_that_cannot_fit_or_write_are_refused() {
     )
     .unwrap();
     let out = dir.join("out");
-    let args: Vec<String> = [
+    let args = [
         "psf",
         "--frames",
         "1",
@@ -254,10 +245,7 @@ fn runs_that_cannot_fit_or_write_are_refused() {
         config.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    ];
     check(&args, &out, &["needs about", "GiB", "available"]);
     // An output path that is a file.
     let file = dir.join("a_file");
