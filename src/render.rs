@@ -173,18 +173,39 @@ pub struct RenderTarget {
     pub seed: u64,
     /// Frames actually rendered (the rest reused an identical view).
     pub renders: u64,
+    /// The field probe's image, reused every frame.
+    pub probe: HdrImage,
+}
+
+impl RenderTarget {
+    /// A camera stage for `renderer` with sample seed `seed`, nothing rendered yet, no margin.
+    pub fn new(renderer: Renderer, seed: u64) -> Self {
+        Self {
+            renderer,
+            view: None,
+            margin: 0,
+            seed,
+            renders: 0,
+            probe: HdrImage::new(1, 1),
+        }
+    }
 }
 
 /// The eye's field luminance probe: a 1/8-resolution pinhole render of the frame's view (no margin),
 /// whose log-average luminance is the adaptation input in eye mode. Cheap, so a resumed or sharded run
 /// replays it for frames it skips and reaches the same pupil.
-pub fn probe_luminance(renderer: &Renderer, view: &CameraView, seed: u64, frame: u64) -> f64 {
+pub fn probe_luminance(
+    renderer: &Renderer,
+    view: &CameraView,
+    seed: u64,
+    frame: u64,
+    image: &mut HdrImage,
+) -> f64 {
     let mut probe = *view;
     probe.width = (view.width / 8).max(1);
     probe.height = (view.height / 8).max(1);
     probe.aperture_m = 0.0;
     probe.samples = 1;
-    let mut image = HdrImage::new(probe.width as usize, probe.height as usize);
-    renderer.render(&probe, seed, frame, &mut image);
+    renderer.render(&probe, seed, frame, image);
     image.log_average_luminance()
 }

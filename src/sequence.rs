@@ -291,22 +291,22 @@ pub fn glare_series(
             if camera.eye_mode {
                 // Start adapted to the scene's frame-0 field.
                 let view = crate::camera::CameraView::at(&camera, 0.0, Some(0.0), None);
-                config.adaptation.luminance_cd_m2 =
-                    crate::render::probe_luminance(&renderer, &view, config.run.seed, 0)
-                        .clamp(1e-6, 1e9);
+                config.adaptation.luminance_cd_m2 = crate::render::probe_luminance(
+                    &renderer,
+                    &view,
+                    config.run.seed,
+                    0,
+                    &mut HdrImage::new(1, 1),
+                )
+                .clamp(1e-6, 1e9);
             }
             sim = Simulation::new(&config);
             if camera.eye_mode {
                 sim.world
                     .remove_resource::<crate::systems::LuminanceSchedule>();
             }
-            sim.world.insert_resource(RenderTarget {
-                renderer,
-                view: None,
-                margin: 0,
-                seed: config.run.seed,
-                renders: 0,
-            });
+            sim.world
+                .insert_resource(RenderTarget::new(renderer, config.run.seed));
             (
                 camera.width as usize,
                 camera.height as usize,

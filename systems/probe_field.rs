@@ -17,7 +17,7 @@ use crate::systems::cast_rays::frame_view;
 pub fn probe_field(
     clock: Res<SimClock>,
     geometry: Res<EyeGeometry>,
-    target: Res<RenderTarget>,
+    mut target: ResMut<RenderTarget>,
     mut input: ResMut<AdaptationInput>,
     pupils: Query<&Pupil>,
 ) {
@@ -26,6 +26,12 @@ pub fn probe_field(
     }
     let pupil_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
     let view = frame_view(&target, &clock, &geometry, pupil_mm);
+    let RenderTarget {
+        renderer,
+        seed,
+        probe,
+        ..
+    } = &mut *target;
     input.luminance_cd_m2 =
-        probe_luminance(&target.renderer, &view, target.seed, clock.frame).clamp(1e-6, 1e9);
+        probe_luminance(renderer, &view, *seed, clock.frame, probe).clamp(1e-6, 1e9);
 }

@@ -414,13 +414,8 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
     let mut sim = eyeglare::Simulation::new(&config);
     sim.world
         .remove_resource::<eyeglare::systems::LuminanceSchedule>();
-    sim.world.insert_resource(RenderTarget {
-        renderer: Renderer::new(scene),
-        view: None,
-        margin: 0,
-        seed: 1,
-        renders: 0,
-    });
+    sim.world
+        .insert_resource(RenderTarget::new(Renderer::new(scene), 1));
     sim.world.insert_resource(eyeglare::composite::SourceFrame {
         image: HdrImage::new(1, 1),
         margin: 0,
@@ -438,13 +433,6 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
         // The camera's aperture is the pupil; d is the pupil–retina distance.
         assert!((f64::from(view.aperture_m) * 1e3 - pupil).abs() < 1e-4);
         assert!((view.constant_m - 0.022).abs() < 1e-6);
-        let l = eyeglare::render::probe_luminance(
-            &target.renderer,
-            &view.with_margin(0),
-            1,
-            sim.state().frame,
-        );
-        let _ = l;
         let input = sim
             .world
             .resource::<eyeglare::resources::AdaptationInput>()
