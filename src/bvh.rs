@@ -133,12 +133,6 @@ impl Aabb {
         let d = (self.max - self.min).max(Vec3::ZERO);
         2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
     }
-
-    /// Slab test: entry distance if the ray meets the box within (0, t_max).
-    #[inline]
-    pub fn hit(&self, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
-        SimdBox::from(*self).hit(Vec3A::from(origin), Vec3A::from(inv_dir), t_max)
-    }
 }
 
 /// A box in SIMD layout for traversal.
