@@ -210,9 +210,31 @@ pub fn log_preview(n: usize, planes: [&[f32]; 3], decades: f32) -> Vec<u8> {
 
 /// Refuses an EXR whose header cannot be read or whose first layer is empty or larger than
 /// `MAX_IMAGE_SIDE`, before any pixel is decoded (no allocation from a hostile size field).
-fn check_exr_size(path: &Path, bad: &dyn Fn(String) -> Error) -> Result<(), Error> {
-    let meta = exr::meta::MetaData::read_from_file(path, false)
+/// Something an input image is read from: a buffered file, or bytes in memory (fuzz targets).
+pub trait ImageSource: std::io::BufRead + std::io::Seek {}
+impl<T: std::io::BufRead + std::io::Seek> ImageSource for T {}
+
+/// Opens `path` for reading as an [`ImageSource`].
+fn open_source(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> {
+    std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// Reads an EXR's header and refuses sides outside 1..=`MAX_IMAGE_SIDE` before any pixel is
+/// allocated; leaves `source` at its start.
+fn check_exr_size(
+    source: &mut dyn ImageSource,
+    bad: &dyn Fn(String) -> Error,
+) -> Result<(), Error> {
+    let meta = exr::meta::MetaData::read_from_buffered(&mut *source, false)
         .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+    source
+        .rewind()
+        .map_err(|e| bad(format!("cannot rewind ({e})")))?;
     let size = meta
         .headers
         .first()
@@ -227,21 +249,16 @@ fn check_exr_size(path: &Path, bad: &dyn Fn(String) -> Error) -> Result<(), Erro
     Ok(())
 }
 
-/// Opens a PNG, JPEG or Radiance HDR once, refuses sides outside 1..=`MAX_IMAGE_SIDE` from its header
-/// (before decoding pixels), then decodes it; returns the image and its detected format.
+/// Decodes a PNG, JPEG or Radiance HDR, refusing sides outside 1..=`MAX_IMAGE_SIDE` from its header
+/// (before decoding pixels); returns the image and its detected format.
 fn decode_image(
-    path: &Path,
+    source: &mut dyn ImageSource,
     bad: &dyn Fn(String) -> Error,
 ) -> Result<(image::DynamicImage, Option<image::ImageFormat>), Error> {
     use image::ImageDecoder;
-    let read = |e| Error::Read {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let reader = image::ImageReader::open(path)
-        .map_err(read)?
+    let reader = image::ImageReader::new(source)
         .with_guessed_format()
-        .map_err(read)?;
+        .map_err(|e| bad(format!("cannot read ({e})")))?;
     let format = reader.format();
     let decoder = reader
         .into_decoder()
@@ -260,13 +277,29 @@ fn decode_image(
 /// Reads a grey aperture image (PNG: luminance / max code; EXR: the Y channel, else R, else the first)
 /// and resamples it bilinearly to `n` × `n` over the whole grid. Values are clamped to 0..=1.
 pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
-    let bad = |m: String| Error::Usage(format!("{}: aperture image: {m}", path.display()));
     let is_exr = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    aperture_from_source(&mut open_source(path)?, is_exr, n, path)
+}
+
+/// [`load_aperture_image`] on an open source; `path` names it in messages.
+pub fn aperture_from_source(
+    source: &mut dyn ImageSource,
+    is_exr: bool,
+    n: usize,
+    path: &Path,
+) -> Result<Vec<f32>, Error> {
+    let bad = |m: String| Error::Usage(format!("{}: aperture image: {m}", path.display()));
     let (w, h, grey) = if is_exr {
-        check_exr_size(path, &bad)?;
-        let image = read_first_flat_layer_from_file(path)
+        check_exr_size(source, &bad)?;
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(source)
             .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
         let layer = image.layer_data;
         let channels = &layer.channel_data.list;
@@ -278,7 +311,7 @@ pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
         let values: Vec<f32> = pick.sample_data.values_as_f32().collect();
         (layer.size.0, layer.size.1, values)
     } else {
-        let (img, _) = decode_image(path, &bad)?;
+        let (img, _) = decode_image(source, &bad)?;
         let (w, h) = (img.width(), img.height());
         let luma = img.to_luma32f();
         (w as usize, h as usize, luma.into_raw())
@@ -362,30 +395,46 @@ pub fn hdr_exr_bytes(
 /// Reads an input frame for `apply`: OpenEXR (R, G, B channels, linear, taken as cd/m²), Radiance .hdr
 /// (linear, taken as cd/m²), or PNG/JPEG (sRGB-decoded to linear and scaled so 1.0 is `peak_cd_m2`).
 pub fn load_input_frame(path: &Path, peak_cd_m2: f64) -> Result<crate::render::HdrImage, Error> {
-    let bad = |m: String| Error::Usage(format!("{}: {m}", path.display()));
-    let ext = path
+    let is_exr = path
         .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if ext == "exr" {
-        check_exr_size(path, &bad)?;
-        let image = read_first_rgba_layer_from_file(
-            path,
-            |resolution, _| {
-                (
-                    resolution.width(),
-                    vec![[0f32; 3]; resolution.width() * resolution.height()],
-                )
-            },
-            |(w, pixels), position, (r, g, b, _a): (f32, f32, f32, f32)| {
-                pixels[position.y() * *w + position.x()] = [r, g, b]
-            },
-        )
-        .map_err(|e| bad(format!("not a readable RGB EXR ({e})")))?;
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    input_frame_from_source(&mut open_source(path)?, is_exr, peak_cd_m2, path)
+}
+
+/// [`load_input_frame`] on an open source; `path` names it in messages.
+pub fn input_frame_from_source(
+    source: &mut dyn ImageSource,
+    is_exr: bool,
+    peak_cd_m2: f64,
+    path: &Path,
+) -> Result<crate::render::HdrImage, Error> {
+    let bad = |m: String| Error::Usage(format!("{}: {m}", path.display()));
+    let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if is_exr {
+        check_exr_size(source, &bad)?;
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .rgba_channels(
+                |resolution, _| {
+                    (
+                        resolution.width(),
+                        vec![[0f32; 3]; resolution.width() * resolution.height()],
+                    )
+                },
+                |(w, pixels): &mut (usize, Vec<[f32; 3]>),
+                 position,
+                 (r, g, b, _a): (f32, f32, f32, f32)| {
+                    pixels[position.y() * *w + position.x()] = [r, g, b]
+                },
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(source)
+            .map_err(|e| bad(format!("not a readable RGB EXR ({e})")))?;
         let (w, pixels) = image.layer_data.channel_data.pixels;
         (w, pixels.len() / w.max(1), pixels)
     } else {
-        let (img, format) = decode_image(path, &bad)?;
+        let (img, format) = decode_image(source, &bad)?;
         let (w, h) = (img.width() as usize, img.height() as usize);
         let linear = format == Some(image::ImageFormat::Hdr);
         let data = img.to_rgb32f();

@@ -225,6 +225,9 @@ pub fn unit_luminance(c: [f32; 3]) -> Vec3 {
     if y > 0.0 { v / y } else { Vec3::ZERO }
 }
 
+/// Reads a whole file: how a scene reaches its scene file, OBJs and MTLs.
+pub type FileReader = dyn Fn(&Path) -> std::io::Result<Vec<u8>>;
+
 fn bad(file: &Path, line: usize, message: String) -> Error {
     if line > 0 {
         Error::Usage(format!("{}:{line}: {message}", file.display()))
@@ -239,11 +242,18 @@ impl Scene {
         if name == "demo" {
             return Ok(crate::demo_scene::demo());
         }
-        let path = Path::new(name);
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Read {
+        Self::load_from(Path::new(name), &|p: &Path| std::fs::read(p))
+    }
+
+    /// Loads the scene file `path` and the OBJ/MTL files it names, all read through `read` (the file
+    /// system in [`Scene::load`]; memory in the fuzz targets).
+    pub fn load_from(path: &Path, read: &FileReader) -> Result<Self, Error> {
+        let bytes = read(path).map_err(|e| Error::Read {
             path: path.to_path_buf(),
             source: e,
         })?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| bad(path, 0, "not a text scene file (invalid UTF-8)".into()))?;
         let file: SceneFile = toml::from_str(&text).map_err(|e| {
             let line = e.span().map_or(0, |s| {
                 text[..s.start.min(text.len())].matches('\n').count() + 1
@@ -260,7 +270,7 @@ impl Scene {
             camera: file.camera,
         };
         for entry in &file.mesh {
-            load_obj(&mut scene, &dir.join(&entry.path), entry)?;
+            load_obj(&mut scene, &dir.join(&entry.path), entry, read)?;
         }
         Ok(scene)
     }
@@ -431,8 +441,13 @@ fn prevalidate_obj(path: &Path, text: &str) -> Result<Option<(usize, String)>, E
     Ok(mtllib)
 }
 
-fn load_obj(scene: &mut Scene, path: &Path, entry: &MeshEntry) -> Result<(), Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Read {
+fn load_obj(
+    scene: &mut Scene,
+    path: &Path,
+    entry: &MeshEntry,
+    read: &FileReader,
+) -> Result<(), Error> {
+    let bytes = read(path).map_err(|e| Error::Read {
         path: path.to_path_buf(),
         source: e,
     })?;
@@ -444,8 +459,12 @@ fn load_obj(scene: &mut Scene, path: &Path, entry: &MeshEntry) -> Result<(), Err
         single_index: false,
         ..Default::default()
     };
-    let (models, materials) = tobj::load_obj(path, &options)
-        .map_err(|e| bad(path, 0, format!("cannot load OBJ: {e}")))?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
+        let bytes = read(&dir.join(mtl)).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        tobj::load_mtl_buf(&mut bytes.as_slice())
+    })
+    .map_err(|e| bad(path, 0, format!("cannot load OBJ: {e}")))?;
     let materials = match (materials, &mtllib) {
         (Ok(m), _) => m,
         (Err(e), Some((line, name))) => {

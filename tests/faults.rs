@@ -1,0 +1,290 @@
+//! Faults while writing: `psf` killed with SIGKILL at pseudo-random moments and resumed, a full disk (a
+//! small tmpfs where this process may mount one, and a file-size limit everywhere), read-only and
+//! impossible output folders, and resident memory over a long `psf` run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn eyeglare() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("eyeglare-faults-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A config file for quick PSFs (`grid` samples, default eye).
+fn config(dir: &Path, grid: u32) -> PathBuf {
+    let path = dir.join("fast.toml");
+    std::fs::write(&path, format!("[aperture]\ngrid = {grid}\n")).unwrap();
+    path
+}
+
+fn psf_args(config: &Path, out: &Path, frames: u64) -> Vec<String> {
+    [
+        "psf",
+        "--config",
+        config.to_str().unwrap(),
+        "--frames",
+        &frames.to_string(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+/// Every file of a folder (name, bytes), sorted by name.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter(|e| e.path().is_file())
+                .map(|e| {
+                    (
+                        e.file_name().to_string_lossy().into_owned(),
+                        std::fs::read(e.path()).unwrap(),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn no_temp_files(dir: &Path) -> bool {
+    files(dir).iter().all(|(name, _)| !name.contains(".tmp-"))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn one_line(o: &Output) -> String {
+    let err = stderr(o);
+    assert_eq!(err.trim_end().lines().count(), 1, "one line, got {err}");
+    err
+}
+
+#[test]
+fn psf_killed_at_random_moments_then_resumed_is_byte_identical() {
+    let base = temp("kill");
+    let config = config(&base, 128);
+    let frames = 150;
+    let reference = base.join("reference");
+    let started = std::time::Instant::now();
+    let o = eyeglare()
+        .args(psf_args(&config, &reference, frames))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full_run_ms = started.elapsed().as_millis() as u64;
+    let expected = files(&reference);
+    assert_eq!(
+        expected.len(),
+        2 * frames as usize + 3,
+        "EXR + PNG per frame, csv, plot, json"
+    );
+
+    // Kill moments drawn from a fixed LCG over the length of a full run.
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut draw = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        // Each attempt is killed within its first fifth of a full run, so most of them are killed.
+        ((s >> 33) % (full_run_ms / 5).max(30)) + 20
+    };
+    let killed = base.join("killed");
+    let mut kills = 0;
+    for attempt in 0..6 {
+        let mut args = psf_args(&config, &killed, frames);
+        if attempt > 0 {
+            args.push("--resume".into());
+        }
+        let mut child = eyeglare().args(&args).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(draw()));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL on Unix
+            kills += 1;
+        }
+        let _ = child.wait();
+    }
+    let mut args = psf_args(&config, &killed, frames);
+    args.push("--resume".into());
+    let o = eyeglare().args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        kills >= 3,
+        "only {kills} of the runs were killed ({full_run_ms} ms a full run)"
+    );
+    eprintln!("{kills} of 6 runs killed; a full run takes {full_run_ms} ms");
+    let got = files(&killed);
+    assert_eq!(
+        got.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        expected.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((name, a), (_, b)) in expected.iter().zip(&got) {
+        assert!(a == b, "{name} differs after {kills} kills and resumes");
+    }
+    let _ = std::fs::remove_dir_all(base);
+}
+
+/// A tmpfs mounted for the test's lifetime, when this process may mount one.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    fn mount(dir: &Path, options: &str) -> Option<Tmpfs> {
+        std::fs::create_dir_all(dir).ok()?;
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", options, "tmpfs", dir.to_str()?])
+            .output()
+            .ok()?
+            .status
+            .success();
+        ok.then(|| Tmpfs(dir.to_path_buf()))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).output();
+    }
+}
+
+/// Checks a run that failed for lack of space: exit 1, one line naming a file and the cause, every
+/// frame file present equal to the uninterrupted run's, no temporary file left.
+fn check_disk_failure(
+    o: &Output,
+    out: &Path,
+    reference: &[(String, Vec<u8>)],
+    cause: &str,
+) -> usize {
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(o));
+    let err = one_line(o);
+    assert!(err.contains("cannot write") && err.contains(cause), "{err}");
+    assert!(err.contains(out.to_str().unwrap()), "names the file: {err}");
+    assert!(no_temp_files(out), "a temporary file remained");
+    let got = files(out);
+    for (name, bytes) in &got {
+        let expected = reference
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{name} is not in the full run"));
+        assert!(&expected.1 == bytes, "{name} is not intact");
+    }
+    got.len()
+}
+
+#[test]
+fn a_full_disk_gives_a_clear_error_and_keeps_written_frames() {
+    let base = temp("full");
+    let config = config(&base, 64);
+    let frames = 40;
+    let reference_dir = base.join("reference");
+    let o = eyeglare()
+        .args(psf_args(&config, &reference_dir, frames))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference = files(&reference_dir);
+
+    // A file-size limit (works unprivileged): frame files (≈ 50 kB) fit, the state plot (≈ 0.5 MB) does
+    // not, so the run fails at its end with every frame written.
+    let limited = base.join("limited");
+    let o = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -f 200 && exec \"$0\" {}",
+            psf_args(&config, &limited, frames).join(" ")
+        ))
+        .arg(env!("CARGO_BIN_EXE_eyeglare"))
+        .output()
+        .unwrap();
+    let kept = check_disk_failure(&o, &limited, &reference, "too large");
+    assert_eq!(
+        kept,
+        2 * frames as usize + 1,
+        "every frame and state.csv were kept"
+    );
+
+    // A 1 MiB tmpfs fills after about 17 frames.
+    let mount = base.join("tmpfs");
+    match Tmpfs::mount(&mount, "size=1m") {
+        Some(_fs) => {
+            let out = mount.join("out");
+            let o = eyeglare()
+                .args(psf_args(&config, &out, frames))
+                .output()
+                .unwrap();
+            let kept = check_disk_failure(&o, &out, &reference, "No space left");
+            assert!(
+                kept >= 10,
+                "frames written before the disk filled: {kept} files"
+            );
+        }
+        None => {
+            eprintln!("cannot mount a tmpfs here: the full-tmpfs half of this test did not run")
+        }
+    }
+    let _ = std::fs::remove_dir_all(base);
+}
+
+#[test]
+fn unwritable_output_folders_give_clear_errors() {
+    let base = temp("readonly");
+    let config = config(&base, 64);
+    let run = |out: &Path| eyeglare().args(psf_args(&config, out, 2)).output().unwrap();
+    // A read-only file system (a read-only tmpfs where this process may mount one, else a folder
+    // without write permission, else /sys).
+    let ro = base.join("ro");
+    let mounted = Tmpfs::mount(&ro, "ro,size=64k");
+    let parent = if mounted.is_some() {
+        ro.clone()
+    } else {
+        std::fs::create_dir_all(&ro).unwrap();
+        let mut perms = std::fs::metadata(&ro).unwrap().permissions();
+        std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o555);
+        std::fs::set_permissions(&ro, perms).unwrap();
+        if std::fs::write(ro.join("probe"), b"").is_ok() {
+            PathBuf::from("/sys") // root ignores permissions; /sys refuses new folders
+        } else {
+            ro.clone()
+        }
+    };
+    for out in [parent.join("out"), parent.join("a/b/out")] {
+        let o = run(&out);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let err = one_line(&o);
+        assert!(err.contains("cannot write"), "{err}");
+        assert!(err.contains(parent.to_str().unwrap()), "{err}");
+        assert!(!out.exists());
+    }
+    drop(mounted);
+
+    // A file where a parent folder should be.
+    let file = base.join("plain-file");
+    std::fs::write(&file, b"keep me").unwrap();
+    let o = run(&file.join("out"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(one_line(&o).contains("plain-file"));
+    // The output path itself a file: refused, untouched.
+    let o = run(&file);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(one_line(&o).contains("not a folder"));
+    assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
+
+    // Missing parents are created, like `mkdir -p`.
+    let deep = base.join("new/parents/out");
+    let o = run(&deep);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(deep.join("psf_0001.exr").is_file());
+    let _ = std::fs::remove_dir_all(base);
+}
