@@ -17,7 +17,7 @@ use crate::schedule::Simulation;
 use crate::sequence::{
     FrameSource, GlareOptions, PsfOptions, RunOptions, glare_series, psf_series,
 };
-use crate::state::to_csv;
+use crate::state::{PlotEnvelope, to_csv};
 
 /// Most frames one run may ask for.
 pub const MAX_FRAMES: u64 = 1_000_000;
@@ -507,7 +507,10 @@ fn simulate(
     let csv_path = out.join("state.csv");
     write_atomic(&csv_path, to_csv(&states).as_bytes())?;
     let png_path = out.join("state.png");
-    write_atomic(&png_path, &state_plot_png(&states, &png_path)?)?;
+    write_atomic(
+        &png_path,
+        &state_plot_png(&PlotEnvelope::from_states(&states), &png_path)?,
+    )?;
     let json_path = out.join("run.json");
     write_atomic(&json_path, run_json("simulate", config, frames).as_bytes())?;
     if !quiet {

@@ -7,7 +7,7 @@ use std::sync::Once;
 use plotters::prelude::*;
 
 use crate::error::Error;
-use crate::resources::FrameState;
+use crate::state::PlotEnvelope;
 
 const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -19,7 +19,7 @@ type Panel<'a> = (&'a str, &'a str, Vec<(&'a str, RGBColor, Vec<(f64, f64)>)>);
 pub const PLOT_SIZE: (u32, u32) = (1200, 960);
 
 /// Renders the state plot to PNG bytes.
-pub fn state_plot_png(states: &[FrameState], path: &Path) -> Result<Vec<u8>, Error> {
+pub fn state_plot_png(states: &PlotEnvelope, path: &Path) -> Result<Vec<u8>, Error> {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
@@ -33,48 +33,28 @@ pub fn state_plot_png(states: &[FrameState], path: &Path) -> Result<Vec<u8>, Err
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| encode(&e))?;
         let panels = root.split_evenly((3, 1));
-        let t_end = states.last().map_or(1.0, |s| s.time_s).max(1e-3);
+        let t_end = states.end_time_s().max(1e-3);
         let series: [Panel; 3] = [
             (
                 "Pupil",
                 "diameter (mm)",
                 vec![
-                    (
-                        "pupil",
-                        BLUE,
-                        states.iter().map(|s| (s.time_s, s.pupil_mm)).collect(),
-                    ),
-                    (
-                        "mean",
-                        RGBColor(120, 120, 120),
-                        states.iter().map(|s| (s.time_s, s.pupil_mean_mm)).collect(),
-                    ),
+                    ("pupil", BLUE, states.line(0)),
+                    ("mean", RGBColor(120, 120, 120), states.line(1)),
                 ],
             ),
             (
                 "Eyelids",
                 "edge height (mm)",
                 vec![
-                    (
-                        "upper lid",
-                        RED,
-                        states.iter().map(|s| (s.time_s, s.upper_lid_mm)).collect(),
-                    ),
-                    (
-                        "lower lid",
-                        RGBColor(0, 140, 0),
-                        states.iter().map(|s| (s.time_s, s.lower_lid_mm)).collect(),
-                    ),
+                    ("upper lid", RED, states.line(2)),
+                    ("lower lid", RGBColor(0, 140, 0), states.line(3)),
                 ],
             ),
             (
                 "Defocus",
                 "defocus (D)",
-                vec![(
-                    "refractive error + accommodation",
-                    MAGENTA,
-                    states.iter().map(|s| (s.time_s, s.defocus_d)).collect(),
-                )],
+                vec![("refractive error + accommodation", MAGENTA, states.line(4))],
             ),
         ];
         for (panel, (title, y_label, lines)) in panels.iter().zip(series.iter()) {
@@ -125,13 +105,5 @@ pub fn state_plot_png(states: &[FrameState], path: &Path) -> Result<Vec<u8>, Err
         }
         root.present().map_err(|e| encode(&e))?;
     }
-    let image = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| encode(&"plot buffer size"))?;
-    let mut bytes = Vec::new();
-    image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| encode(&e))?;
-    Ok(bytes)
+    crate::image_io::png_rgb8(w, h, rgb, path)
 }

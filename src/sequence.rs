@@ -23,7 +23,7 @@ use crate::render::{HdrImage, RenderTarget, Renderer};
 use crate::resources::FrameState;
 use crate::scene::Scene;
 use crate::schedule::Simulation;
-use crate::state::to_csv;
+use crate::state::StateLog;
 use crate::tonemap::tone_map;
 
 /// How a sequence treats its output folder and which frames it writes.
@@ -70,39 +70,41 @@ fn progress(frames: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
 }
 
 /// Runs frames 0..end of `sim`, writing frames in range whose files are not all present (when resuming),
-/// and returns the states of the frames in range.
+/// and streams the states of the frames in range into `out/state.csv` (see [`StateLog`]).
+#[allow(clippy::too_many_arguments)]
 fn run_frames(
     sim: &mut Simulation,
     frames: u64,
+    out: &Path,
     options: &RunOptions,
     what: &str,
     files: impl Fn(u64) -> Vec<PathBuf>,
     mut prepare: impl FnMut(&mut Simulation, u64) -> Result<(), Error>,
     mut write: impl FnMut(&mut Simulation, u64, &FrameState) -> Result<(), Error>,
-) -> Result<Vec<FrameState>, Error> {
+) -> Result<StateLog, Error> {
     let (start, end) = options.range.unwrap_or((0, frames));
     let end = end.min(frames);
     let bar = progress(end.saturating_sub(start), options.quiet, what);
-    let mut states = Vec::with_capacity(end.saturating_sub(start) as usize);
+    let mut log = StateLog::create(&out.join("state.csv"), start, end)?;
     for frame in 0..end {
         let keep = frame < start || (options.resume && files(frame).iter().all(|f| f.is_file()));
         prepare(sim, frame)?;
         if keep {
-            let state = sim.skip().clone();
+            let state = sim.skip();
             if frame >= start {
-                states.push(state);
+                log.push(state)?;
             }
         } else {
             let state = sim.step().clone();
             write(sim, frame, &state)?;
-            states.push(state);
+            log.push(&state)?;
         }
         if frame >= start {
             bar.inc(1);
         }
     }
     bar.finish_and_clear();
-    Ok(states)
+    Ok(log)
 }
 
 /// Writes state.csv, state.png and run.json (with `extra` fields) and returns their paths.
@@ -111,14 +113,14 @@ fn write_run_files(
     command: &str,
     config: &Config,
     frames: u64,
-    states: &[FrameState],
+    log: StateLog,
     extra: serde_json::Value,
-) -> Result<Vec<PathBuf>, Error> {
+) -> Result<(Vec<PathBuf>, u64), Error> {
     let csv_path = out.join("state.csv");
-    write_atomic(&csv_path, to_csv(states).as_bytes())?;
+    let (envelope, rows) = log.finish()?;
     let png_path = out.join("state.png");
-    if !states.is_empty() {
-        write_atomic(&png_path, &state_plot_png(states, &png_path)?)?;
+    if !envelope.is_empty() {
+        write_atomic(&png_path, &state_plot_png(&envelope, &png_path)?)?;
     }
     let json_path = out.join("run.json");
     let mut record: serde_json::Value =
@@ -130,7 +132,7 @@ fn write_run_files(
         &json_path,
         (serde_json::to_string_pretty(&record).expect("JSON") + "\n").as_bytes(),
     )?;
-    Ok(vec![csv_path, png_path, json_path])
+    Ok((vec![csv_path, png_path, json_path], rows))
 }
 
 fn print_warnings(sim: &Simulation) {
@@ -183,9 +185,10 @@ pub fn psf_series(
         }
         v
     };
-    let states = run_frames(
+    let log = run_frames(
         &mut sim,
         frames,
+        out,
         options,
         "psf",
         files,
@@ -225,22 +228,19 @@ pub fn psf_series(
         },
     )?;
     let dpp = sim.world.resource::<Psf>().degrees_per_pixel;
-    let paths = write_run_files(
+    let (paths, rows) = write_run_files(
         out,
         "psf",
         config,
         frames,
-        &states,
+        log,
         serde_json::json!({"degrees_per_pixel": dpp, "mono": psf_options.mono}),
     )?;
     print_warnings(&sim);
     if !options.quiet {
         println!(
             "{} PSFs, {} x {} samples, {dpp:.6} degrees per pixel, seed {}",
-            states.len(),
-            config.aperture.grid,
-            config.aperture.grid,
-            config.run.seed
+            rows, config.aperture.grid, config.aperture.grid, config.run.seed
         );
         println!("  {}/psf_NNNN.exr (+ .png previews)", out.display());
         for p in paths {
@@ -390,9 +390,10 @@ pub fn glare_series(
         }
         Ok(())
     };
-    let states = run_frames(
+    let log = run_frames(
         &mut sim,
         frames,
+        out,
         options,
         "frames",
         files,
@@ -465,7 +466,7 @@ pub fn glare_series(
         extra["triangles"] = serde_json::json!(t.renderer.scene.triangles.len());
         extra["frames_ray_cast"] = serde_json::json!(t.renders);
     }
-    let mut paths = write_run_files(out, "render", &config, frames, &states, extra)?;
+    let (mut paths, rows) = write_run_files(out, "render", &config, frames, log, extra)?;
     if glare.contact_sheet && !thumbnails.is_empty() {
         let path = out.join("contact.png");
         let (tw, th) = ((width / 4).max(1), (height / 4).max(1));
@@ -480,7 +481,7 @@ pub fn glare_series(
     if !options.quiet {
         println!(
             "{} frames, {width} x {height}, {}",
-            states.len(),
+            rows,
             if glare.no_glare {
                 "no glare"
             } else {

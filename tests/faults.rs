@@ -288,3 +288,70 @@ fn unwritable_output_folders_give_clear_errors() {
     assert!(deep.join("psf_0001.exr").is_file());
     let _ = std::fs::remove_dir_all(base);
 }
+
+/// Resident memory of a running process, kB (Linux).
+fn rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// A long `psf` run keeps its resident memory flat: after the first fifth of the run it grows by at most
+/// 5 %. CI runs 3000 frames at 64²; `EYEGLARE_LONG_FRAMES=10000 EYEGLARE_LONG_GRID=256` runs the full
+/// check (about 8 GB of output in the temporary folder). Every EXR writer refuses NaN and infinite
+/// samples, so a run that succeeds wrote none.
+#[test]
+fn a_long_psf_run_keeps_its_memory_flat() {
+    let env = |k: &str, d: u64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let frames = env("EYEGLARE_LONG_FRAMES", 3000);
+    let grid = env("EYEGLARE_LONG_GRID", 64) as u32;
+    let base = temp("long");
+    let config = config(&base, grid);
+    let out = base.join("out");
+    let mut child = eyeglare()
+        .args(psf_args(&config, &out, frames))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let mut samples = Vec::new();
+    while child.try_wait().unwrap().is_none() {
+        if let Some(kb) = rss_kb(pid) {
+            let written = std::fs::read_dir(&out).map_or(0, |d| d.count());
+            samples.push((written, kb));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = child.wait_with_output().unwrap();
+    assert!(status.status.success(), "{}", stderr(&status));
+    assert!(out.join(format!("psf_{:04}.exr", frames - 1)).is_file());
+    // Samples once a fifth of the frames were written.
+    let warm: Vec<u64> = samples
+        .iter()
+        .filter(|(written, _)| *written as u64 >= 2 * frames / 5)
+        .map(|s| s.1)
+        .collect();
+    assert!(
+        warm.len() >= 10,
+        "too few samples after warm-up: {}",
+        warm.len()
+    );
+    let (first, max) = (warm[0], *warm.iter().max().unwrap());
+    let growth = max as f64 / first as f64 - 1.0;
+    eprintln!(
+        "{frames} frames at {grid}²: RSS {first} kB after warm-up, max {max} kB ({:+.2} %), {} samples",
+        100.0 * growth,
+        samples.len()
+    );
+    assert!(
+        growth <= 0.05,
+        "resident memory grew {:.1} %",
+        100.0 * growth
+    );
+    let _ = std::fs::remove_dir_all(base);
+}
