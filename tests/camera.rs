@@ -304,6 +304,41 @@ fn scene_error(files: &[(&str, &str)], scene: &str) -> String {
 }
 
 #[test]
+fn binary_scene_and_obj_files_are_refused() {
+    use std::path::Path;
+    let serve = |scene: &'static [u8], obj: &'static [u8]| {
+        move |p: &Path| -> std::io::Result<Vec<u8>> {
+            Ok(if p.extension().is_some_and(|e| e == "obj") {
+                obj
+            } else {
+                scene
+            }
+            .to_vec())
+        }
+    };
+    let mesh = b"[[mesh]]\npath = \"m.obj\"\n";
+    for (scene, obj, fragment) in [
+        (
+            &b"\xff\xfe\x00binary"[..],
+            &b""[..],
+            "scene.toml: not a text scene file",
+        ),
+        (
+            &mesh[..],
+            &b"v 0 0 0\n\xc3\x28\xa0\xa1"[..],
+            "m.obj: not a text OBJ file",
+        ),
+    ] {
+        let err = Scene::load_from(Path::new("scene.toml"), &serve(scene, obj))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(err.contains(fragment), "{fragment:?} not in {err}");
+        assert_eq!(err.lines().count(), 1);
+    }
+}
+
+#[test]
 fn bad_scene_files_are_refused_naming_file_and_line() {
     let mesh = "[[mesh]]\npath = \"m.obj\"\n";
     let cases: &[(&[(&str, &str)], &str, &[&str])] = &[
@@ -340,6 +375,23 @@ fn bad_scene_files_are_refused_naming_file_and_line() {
             mesh,
             &["m.obj", "no faces"],
         ),
+        (
+            &[("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2")],
+            mesh,
+            &["m.obj:4:", "face with 2 corners"],
+        ),
+        (
+            &[
+                (
+                    "m.obj",
+                    "mtllib m.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+                ),
+                ("m.mtl", "newmtl a\nKe 1 -5 1\n"),
+            ],
+            mesh,
+            &["m.obj", "material \"a\"", "Ke allowed finite values >= 0"],
+        ),
+        (&[], "[camera]\nvfov_deg = ", &["scene.toml:2:"]),
         (
             &[],
             "[camera]\nvfov_deg = 400.0\n",

@@ -29,6 +29,55 @@ fn check(args: &[&str], out: &Path, fragments: &[&str]) {
     assert!(!out.exists(), "{args:?}: output created");
 }
 
+/// CRC-32 (IEEE) of PNG chunk type + data.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// A valid 8 × 8 grey PNG whose IHDR is rewritten to `width` × `height` and `depth` bits (with a valid
+/// CRC, so only the values are wrong).
+fn png_with_header(width: u32, height: u32, depth: u8) -> Vec<u8> {
+    let mut png = Vec::new();
+    image::GrayImage::new(8, 8)
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    // Signature (8), length (4), "IHDR" (4), width, height, depth, ...; CRC after the 13 data bytes.
+    png[16..20].copy_from_slice(&width.to_be_bytes());
+    png[20..24].copy_from_slice(&height.to_be_bytes());
+    png[24] = depth;
+    let crc = crc32(&png[12..29]);
+    png[29..33].copy_from_slice(&crc.to_be_bytes());
+    png
+}
+
+/// A valid EXR whose data and display windows are rewritten to span `x_max` × `y_max` (inclusive
+/// maxima; a maximum below the minimum is a zero-size image).
+fn exr_with_window(x_max: i32, y_max: i32) -> Vec<u8> {
+    let mut exr = valid_exr();
+    for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = exr
+            .windows(name.len())
+            .position(|w| w == name)
+            .expect("window attribute")
+            + name.len()
+            + 4;
+        exr[at + 8..at + 12].copy_from_slice(&x_max.to_le_bytes());
+        exr[at + 12..at + 16].copy_from_slice(&y_max.to_le_bytes());
+    }
+    exr
+}
+
 fn valid_exr() -> Vec<u8> {
     let mut img = eyeglare::render::HdrImage::new(16, 16);
     img.rgb[40] = [1.0, 2.0, 3.0];
@@ -79,6 +128,26 @@ fn malformed_images_are_refused() {
             vec!["garbage.exr", "EXR"],
         ),
         ("empty.exr", Vec::new(), vec!["empty.exr"]),
+        (
+            "huge.exr",
+            exr_with_window(99_999, 99_999),
+            vec!["huge.exr", "size 100000x100000", "allowed sides 1..=16384"],
+        ),
+        (
+            "zero_size.exr",
+            exr_with_window(-1, 15),
+            vec!["zero_size.exr", "EXR"],
+        ),
+        (
+            "huge.png",
+            png_with_header(1 << 20, 8, 8),
+            vec!["huge.png", "size 1048576x8", "allowed sides 1..=16384"],
+        ),
+        (
+            "zero_size.png",
+            png_with_header(0, 8, 8),
+            vec!["zero_size.png", "not a readable image"],
+        ),
         ("y_only.exr", y_only, vec!["y_only.exr", "RGB EXR"]),
         (
             "truncated.png",
@@ -145,7 +214,19 @@ fn malformed_aperture_images_and_spectra_are_refused() {
     let broken = dir.join("broken.png");
     std::fs::write(&broken, b"\x89PNG\r\n\x1a\n").unwrap();
     let missing = dir.join("missing.png");
+    let depth = dir.join("depth5.png");
+    std::fs::write(&depth, png_with_header(8, 8, 5)).unwrap();
+    let huge = dir.join("huge.exr");
+    std::fs::write(&huge, exr_with_window(20_000, 20_000)).unwrap();
+    let huge_png = dir.join("huge.png");
+    std::fs::write(&huge_png, png_with_header(40_000, 40_000, 8)).unwrap();
+    let text = dir.join("text.png");
+    std::fs::write(&text, b"this is not an image at all\n").unwrap();
     for (image, fragments) in [
+        (&depth, vec!["depth5.png", "not a readable image"]),
+        (&huge, vec!["huge.exr", "size 20001x20001", "1..=16384"]),
+        (&huge_png, vec!["huge.png", "size 40000x40000", "1..=16384"]),
+        (&text, vec!["text.png", "not a readable image"]),
         (&wide, vec!["wide.png", "32x16", "square"]),
         (&nan, vec!["nan.exr", "NaN"]),
         (&broken, vec!["broken.png", "not a readable image"]),
