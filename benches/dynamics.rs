@@ -1,6 +1,8 @@
 //! Per-frame cost of the Dynamics stage (pupil, lids, lashes, lens springs and particles, vitreous) for the
 //! default eye, at several frame rates (the substep count follows the frame interval).
 
+mod support;
+
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use eyeglare::{Config, Simulation};
 
@@ -18,5 +20,5 @@ fn dynamics(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, dynamics);
+criterion_group! { name = benches; config = support::criterion(); targets = dynamics }
 criterion_main!(benches);

@@ -3,6 +3,8 @@
 //! build. The scene (a 224 × 224 height field, 100 352 triangles) is also written to
 //! `target/raycast_scene.obj` for a side-by-side run in another renderer.
 
+mod support;
+
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use eyeglare::bvh::{Bvh, Triangle};
 use eyeglare::camera::{CameraView, concentric_disc};
@@ -104,17 +106,14 @@ fn raycast(c: &mut Criterion) {
         )),
     );
     let mut group = c.benchmark_group("raycast");
-    group.sample_size(10);
     group.bench_function(BenchmarkId::new("bvh_build", tris.len()), |b| {
         b.iter(|| Bvh::build(tris.clone()))
     });
     let bvh = Bvh::build(tris);
-    for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("thread pool");
-        for spp in [1u32, 16] {
+    for threads in support::THREADS {
+        let pool = support::pool(threads);
+        let spps: &[u32] = if support::quick() { &[1] } else { &[1, 16] };
+        for &spp in spps {
             let view = camera(spp);
             group.throughput(Throughput::Elements(1280 * 720 * u64::from(spp)));
             group.bench_function(BenchmarkId::new(format!("primary_{threads}t"), spp), |b| {
@@ -125,5 +124,5 @@ fn raycast(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, raycast);
+criterion_group! { name = benches; config = support::criterion(); targets = raycast }
 criterion_main!(benches);

@@ -1,0 +1,106 @@
+//! Shared set-up of the criterion benches: sizes, the quick mode, worlds built outside the timed loop,
+//! and fixed-size thread pools.
+//!
+//! `EYEGLARE_BENCH_QUICK=1 cargo bench` is the smoke mode (smallest sizes, short measurements): it
+//! checks that every bench runs, in about two minutes of measuring.
+#![allow(dead_code)]
+
+use std::time::Duration;
+
+use criterion::Criterion;
+use eyeglare::composite::{Composite, SourceFrame};
+use eyeglare::psf::{Psf, insert_optics};
+use eyeglare::render::HdrImage;
+use eyeglare::{Config, Simulation};
+
+/// Whether `EYEGLARE_BENCH_QUICK` is set (to anything but `0`).
+pub fn quick() -> bool {
+    std::env::var("EYEGLARE_BENCH_QUICK").is_ok_and(|v| v != "0")
+}
+
+/// Criterion with measurement times that keep `cargo bench` under 15 minutes here, shorter when quick.
+pub fn criterion() -> Criterion {
+    let c = Criterion::default().configure_from_args();
+    if quick() {
+        c.warm_up_time(Duration::from_millis(300))
+            .measurement_time(Duration::from_secs(1))
+            .sample_size(10)
+    } else {
+        c.warm_up_time(Duration::from_secs(1))
+            .measurement_time(Duration::from_secs(3))
+            .sample_size(20)
+    }
+}
+
+/// Aperture grid sides N.
+pub fn grids() -> &'static [u32] {
+    if quick() {
+        &[256]
+    } else {
+        &[256, 512, 1024, 2048]
+    }
+}
+
+/// Image sizes (width, height) of the glare stages.
+pub fn images() -> &'static [(usize, usize)] {
+    if quick() {
+        &[(512, 512)]
+    } else {
+        &[(512, 512), (1280, 720), (1920, 1080)]
+    }
+}
+
+/// Wavelength counts of the spectral stage.
+pub fn wavelength_counts() -> &'static [u32] {
+    if quick() { &[32] } else { &[16, 32] }
+}
+
+/// Thread counts.
+pub const THREADS: [usize; 2] = [1, 2];
+
+/// A rayon pool of exactly `threads` threads.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+}
+
+/// The default eye with an `n`² grid and `wavelengths` samples, optics inserted, a few frames in.
+pub fn eye(n: u32, wavelengths: u32) -> Simulation {
+    let mut config = Config::default();
+    config.aperture.grid = n;
+    config.optics.wavelengths = wavelengths;
+    let mut sim = Simulation::new(&config);
+    insert_optics(&mut sim.world, &config, false).expect("default optics");
+    sim.fast_forward_to(5);
+    sim.step();
+    sim
+}
+
+/// The default eye (512² PSFs, 32 λ) compositing a `w` × `h` HDR frame with street-light highlights, as
+/// `eyeglare apply` runs it, a few frames in.
+pub fn frame_world(w: usize, h: usize) -> Simulation {
+    let config = Config::default();
+    let mut sim = Simulation::new(&config);
+    insert_optics(&mut sim.world, &config, false).expect("default optics");
+    let mut image = HdrImage::new(w, h);
+    for (i, p) in image.rgb.iter_mut().enumerate() {
+        let (x, y) = (i % w, i / w);
+        *p = if x % 97 == 13 && y % 61 == 7 {
+            [5e4, 4e4, 3e4]
+        } else {
+            [2.0, 2.0, 2.5]
+        };
+    }
+    let (n, dpp) = {
+        let psf = sim.world.resource::<Psf>();
+        (psf.n, psf.degrees_per_pixel)
+    };
+    sim.world.insert_resource(SourceFrame { image, margin: 0 });
+    sim.world
+        .insert_resource(Composite::new(w, h, 40.0, n, dpp, &config.glare, false));
+    sim.fast_forward_to(3);
+    sim.step();
+    sim
+}
