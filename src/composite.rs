@@ -4,7 +4,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::config::GlareConfig;
-use crate::convolve::{FftConvolver, kernel_radius, overlap_weights};
+use crate::convolve::{Convolver, kernel_radius, overlap_weights};
 use crate::render::HdrImage;
 
 /// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
@@ -40,7 +40,7 @@ pub struct Composite {
     /// Glare settings.
     pub glare: GlareConfig,
     /// The convolver for the frame plus margin.
-    pub convolver: FftConvolver,
+    pub convolver: Convolver,
     /// Kernel planes (2r + 1)².
     pub kernels: [Vec<f32>; 3],
     /// PSF → kernel overlap weights along one axis (see `convolve::overlap_weights`).
@@ -88,7 +88,7 @@ impl Composite {
             q,
             r,
             glare: glare.clone(),
-            convolver: FftConvolver::new(fw, fh, k, 3),
+            convolver: Convolver::new(fw, fh, k),
             kernels: plane(k * k),
             weights: overlap_weights(n, q, r),
             scratch: vec![0f32; n * k],

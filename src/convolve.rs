@@ -268,3 +268,258 @@ impl FftConvolver {
             });
     }
 }
+
+/// One worker's buffers for [`TiledConvolver`]: a tile's row spectra (M × (M/2 + 1)), their transpose,
+/// a real row and the FFT scratch.
+struct TileScratch {
+    spec: Vec<Complex32>,
+    trans: Vec<Complex32>,
+    real: Vec<f32>,
+    scratch_r2c: Vec<Complex32>,
+    scratch_c2r: Vec<Complex32>,
+    scratch_col: Vec<Complex32>,
+}
+
+/// Overlap-save FFT convolution in M × M tiles, for kernels much smaller than the image (the usual case:
+/// a 512² PSF spanning 1.7° covers about 47 pixels of a 40°, 1080-line frame).
+///
+/// Each tile yields B = M − k + 1 output pixels per side: the input patch starting r = k/2 pixels before
+/// the block (zero outside the image) is transformed, multiplied by the kernel's M × M spectrum and
+/// transformed back; outputs (i, j) with i, j ≥ 2r are free of circular wrap-around (the linear result at
+/// block pixel (i − 2r, j − 2r)). A tile's buffers fit in cache, and rows of tiles run in parallel, one
+/// preallocated scratch set per tile row, so nothing is allocated per frame and every output pixel comes
+/// from one fixed sequence of operations whatever the thread count.
+pub struct TiledConvolver {
+    /// Image width.
+    pub w: usize,
+    /// Image height.
+    pub h: usize,
+    /// Largest kernel side.
+    pub k: usize,
+    /// Tile side M.
+    pub m: usize,
+    /// Output block side B = M − k + 1.
+    pub block: usize,
+    r2c: Arc<dyn RealToComplex<f32>>,
+    c2r: Arc<dyn ComplexToReal<f32>>,
+    col_fwd: Arc<dyn Fft<f32>>,
+    col_inv: Arc<dyn Fft<f32>>,
+    /// Per channel: the kernel's spectrum, transposed ((M/2 + 1) × M).
+    kernel_spectra: Vec<Vec<Complex32>>,
+    /// One scratch set per row of tiles.
+    rows: Vec<TileScratch>,
+}
+
+impl TiledConvolver {
+    /// Plans M × M tiles for `channels` planes of w × h and kernels up to k × k (needs M ≥ k).
+    pub fn new(w: usize, h: usize, k: usize, m: usize, channels: usize) -> Self {
+        assert!(
+            m >= k && k % 2 == 1,
+            "tile side {m} must be at least the odd kernel side {k}"
+        );
+        let block = m - k + 1;
+        let mut real_planner = RealFftPlanner::<f32>::new();
+        let r2c = real_planner.plan_fft_forward(m);
+        let c2r = real_planner.plan_fft_inverse(m);
+        let mut planner = FftPlanner::<f32>::new();
+        let col_fwd = planner.plan_fft_forward(m);
+        let col_inv = planner.plan_fft_inverse(m);
+        let half = m / 2 + 1;
+        let zero = Complex32::new(0.0, 0.0);
+        let scratch = || TileScratch {
+            spec: vec![zero; m * half],
+            trans: vec![zero; m * half],
+            real: vec![0.0; m],
+            scratch_r2c: r2c.make_scratch_vec(),
+            scratch_c2r: c2r.make_scratch_vec(),
+            scratch_col: vec![
+                zero;
+                col_fwd
+                    .get_inplace_scratch_len()
+                    .max(col_inv.get_inplace_scratch_len())
+            ],
+        };
+        let tile_rows = h.div_ceil(block).max(1);
+        let rows = (0..tile_rows).map(|_| scratch()).collect();
+        Self {
+            w,
+            h,
+            k,
+            m,
+            block,
+            r2c,
+            c2r,
+            col_fwd,
+            col_inv,
+            kernel_spectra: vec![vec![zero; m * half]; channels],
+            rows,
+        }
+    }
+
+    /// Relative cost (FFT butterflies per channel) of tiles of side `m` for this frame and kernel.
+    pub fn cost(w: usize, h: usize, k: usize, m: usize) -> f64 {
+        let block = (m + 1).saturating_sub(k).max(1);
+        let tiles = (w.div_ceil(block) * h.div_ceil(block)) as f64;
+        let per_fft = (m * m) as f64 * ((m * m) as f64).log2();
+        (2.0 * tiles + 1.0) * per_fft
+    }
+
+    /// The forward 2-D transform of the M × M patch of `src` (sw × sh, zero outside) whose corner is at
+    /// (x0, y0), into `s.trans` (transposed). `None` outside the plane reads as zero.
+    #[allow(clippy::too_many_arguments)]
+    fn forward(
+        &self,
+        s: &mut TileScratch,
+        src: &[f32],
+        sw: usize,
+        sh: usize,
+        x0: isize,
+        y0: isize,
+    ) {
+        let (m, half) = (self.m, self.m / 2 + 1);
+        let zero = Complex32::new(0.0, 0.0);
+        // The patch's columns that lie inside the plane.
+        let xa = x0.max(0) as usize;
+        let xb = ((x0 + m as isize).min(sw as isize)).max(xa as isize) as usize;
+        for i in 0..m {
+            let y = y0 + i as isize;
+            let row = &mut s.spec[i * half..(i + 1) * half];
+            if y < 0 || y >= sh as isize || xa >= xb {
+                row.fill(zero);
+                continue;
+            }
+            let y = y as usize;
+            s.real.fill(0.0);
+            let at = (xa as isize - x0) as usize;
+            s.real[at..at + (xb - xa)].copy_from_slice(&src[y * sw + xa..y * sw + xb]);
+            self.r2c
+                .process_with_scratch(&mut s.real, row, &mut s.scratch_r2c)
+                .expect("sizes fixed at planning");
+        }
+        transpose::transpose(&s.spec, &mut s.trans, half, m);
+        self.col_fwd
+            .process_with_scratch(&mut s.trans, &mut s.scratch_col);
+    }
+
+    /// Convolves plane c of `images` with kernel c of `kernels` (side `k`, centred), writing w × h results
+    /// into `out`. Rows of tiles in parallel; allocates nothing.
+    pub fn convolve(
+        &mut self,
+        images: [&[f32]; 3],
+        kernels: [&[f32]; 3],
+        k: usize,
+        out: [&mut [f32]; 3],
+    ) {
+        assert!(
+            k <= self.k && k % 2 == 1,
+            "kernel side {k} must be odd and at most {}",
+            self.k
+        );
+        let (w, h, m, block) = (self.w, self.h, self.m, self.block);
+        let half = m / 2 + 1;
+        let r = k / 2;
+        // The kernels' spectra, each from the first tile row's scratch (channels in turn: they are small).
+        let mut spectra = std::mem::take(&mut self.kernel_spectra);
+        let mut rows = std::mem::take(&mut self.rows);
+        for (spectrum, kernel) in spectra.iter_mut().zip(kernels) {
+            let s = &mut rows[0];
+            self.forward(s, kernel, k, k, 0, 0);
+            spectrum.copy_from_slice(&s.trans);
+        }
+        let norm = 1.0 / (m * m) as f32;
+        let this = &*self;
+        let spectra_ref = &spectra;
+        let [o0, o1, o2] = out;
+        let chunk = block * w;
+        rows.par_iter_mut()
+            .zip(o0.par_chunks_mut(chunk))
+            .zip(o1.par_chunks_mut(chunk))
+            .zip(o2.par_chunks_mut(chunk))
+            .enumerate()
+            .for_each(|(ty, (((s, c0), c1), c2))| {
+                let oy = ty * block;
+                let rows_here = block.min(h - oy);
+                let outs: [&mut [f32]; 3] = [c0, c1, c2];
+                for (c, out) in outs.into_iter().enumerate() {
+                    for ox in (0..w).step_by(block) {
+                        let cols_here = block.min(w - ox);
+                        this.forward(
+                            s,
+                            images[c],
+                            w,
+                            h,
+                            ox as isize - r as isize,
+                            oy as isize - r as isize,
+                        );
+                        for (v, kk) in s.trans.iter_mut().zip(&spectra_ref[c]) {
+                            *v *= kk;
+                        }
+                        this.col_inv
+                            .process_with_scratch(&mut s.trans, &mut s.scratch_col);
+                        transpose::transpose(&s.trans, &mut s.spec, m, half);
+                        for i in 0..rows_here {
+                            let row = &mut s.spec[(i + 2 * r) * half..(i + 2 * r + 1) * half];
+                            row[0].im = 0.0;
+                            if m % 2 == 0 {
+                                row[half - 1].im = 0.0;
+                            }
+                            this.c2r
+                                .process_with_scratch(row, &mut s.real, &mut s.scratch_c2r)
+                                .expect("sizes fixed at planning");
+                            let dst = &mut out[i * w + ox..i * w + ox + cols_here];
+                            for (o, v) in dst.iter_mut().zip(&s.real[2 * r..2 * r + cols_here]) {
+                                *o = v * norm;
+                            }
+                        }
+                    }
+                }
+            });
+        self.kernel_spectra = spectra;
+        self.rows = rows;
+    }
+}
+
+/// The convolver a frame uses: overlap-save tiles when the kernel is small against the frame (the
+/// usual case), one whole padded plane otherwise. [`Convolver::new`] picks the tile side with the fewest
+/// FFT butterflies, counting the whole plane's as 1.5× for its cache misses (its spectra do not fit in
+/// cache; measured: 1080p with a 47-pixel kernel, tiles of 192 take less than half the time).
+pub enum Convolver {
+    /// [`FftConvolver`] over the whole padded frame.
+    Whole(FftConvolver),
+    /// [`TiledConvolver`].
+    Tiled(TiledConvolver),
+}
+
+/// Tile sides [`Convolver::new`] considers (5-smooth).
+pub const TILE_SIDES: [usize; 10] = [64, 96, 128, 160, 192, 256, 320, 384, 480, 512];
+
+impl Convolver {
+    /// The cheaper convolver for three planes of w × h and kernels up to k × k.
+    pub fn new(w: usize, h: usize, k: usize) -> Self {
+        let (pw, ph) = (smooth_size(w + k - 1), smooth_size(h + k - 1));
+        let whole = 1.5 * 3.0 * (pw * ph) as f64 * ((pw * ph) as f64).log2();
+        let best = TILE_SIDES
+            .iter()
+            .filter(|&&m| m + 1 >= 2 * k)
+            .map(|&m| (TiledConvolver::cost(w, h, k, m), m))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match best {
+            Some((cost, m)) if cost < whole => Convolver::Tiled(TiledConvolver::new(w, h, k, m, 3)),
+            _ => Convolver::Whole(FftConvolver::new(w, h, k, 3)),
+        }
+    }
+
+    /// Convolves plane c of `images` with kernel c of `kernels`; see [`FftConvolver::convolve`].
+    pub fn convolve(
+        &mut self,
+        images: [&[f32]; 3],
+        kernels: [&[f32]; 3],
+        k: usize,
+        out: [&mut [f32]; 3],
+    ) {
+        match self {
+            Convolver::Whole(c) => c.convolve(images, kernels, k, out),
+            Convolver::Tiled(c) => c.convolve(images, kernels, k, out),
+        }
+    }
+}

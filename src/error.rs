@@ -87,3 +87,13 @@ impl Error {
         }
     }
 }
+
+/// `text` on one line: its lines trimmed and joined by spaces (library messages sometimes end in or
+/// contain newlines).
+pub fn one_line(text: &str) -> String {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}

@@ -304,7 +304,13 @@ pub fn aperture_from_source(
     n: usize,
     path: &Path,
 ) -> Result<Vec<f32>, Error> {
-    let bad = |m: String| Error::Usage(format!("{}: aperture image: {m}", path.display()));
+    let bad = |m: String| {
+        Error::Usage(format!(
+            "{}: aperture image: {}",
+            path.display(),
+            crate::error::one_line(&m)
+        ))
+    };
     let (w, h, grey) = if is_exr {
         check_exr_size(source, &bad)?;
         let image = read()
@@ -422,7 +428,13 @@ pub fn input_frame_from_source(
     peak_cd_m2: f64,
     path: &Path,
 ) -> Result<crate::render::HdrImage, Error> {
-    let bad = |m: String| Error::Usage(format!("{}: {m}", path.display()));
+    let bad = |m: String| {
+        Error::Usage(format!(
+            "{}: {}",
+            path.display(),
+            crate::error::one_line(&m)
+        ))
+    };
     let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if is_exr {
         check_exr_size(source, &bad)?;
         let image = read()

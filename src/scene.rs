@@ -229,6 +229,7 @@ pub fn unit_luminance(c: [f32; 3]) -> Vec3 {
 pub type FileReader = dyn Fn(&Path) -> std::io::Result<Vec<u8>>;
 
 fn bad(file: &Path, line: usize, message: String) -> Error {
+    let message = crate::error::one_line(&message);
     if line > 0 {
         Error::Usage(format!("{}:{line}: {message}", file.display()))
     } else {
@@ -441,6 +442,27 @@ fn prevalidate_obj(path: &Path, text: &str) -> Result<Option<(usize, String)>, E
     Ok(mtllib)
 }
 
+/// Checks an MTL's colour lines (Ka, Kd, Ks, Ke: three numbers) before tobj parses it, naming the line.
+fn prevalidate_mtl(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|_| bad(path, 0, "not a text MTL file (invalid UTF-8)".into()))?;
+    for (i, line) in text.lines().enumerate() {
+        let mut parts = line.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = parts.next() {
+            let values: Vec<&str> = parts.take(3).collect();
+            let numbers = values.iter().all(|v| v.parse::<f32>().is_ok());
+            if values.len() < 3 || !numbers {
+                return Err(bad(
+                    path,
+                    i + 1,
+                    format!("{key} {}: allowed three numbers", values.join(" ")),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn load_obj(
     scene: &mut Scene,
     path: &Path,
@@ -460,11 +482,21 @@ fn load_obj(
         ..Default::default()
     };
     let dir = path.parent().unwrap_or(Path::new(""));
-    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
-        let bytes = read(&dir.join(mtl)).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    // An MTL error found before tobj parses it (tobj 4.0.5 panics on a colour with under 3 numbers).
+    let mtl_error = std::cell::RefCell::new(None);
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
+        let mtl_path = dir.join(mtl);
+        let bytes = read(&mtl_path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        if let Err(e) = prevalidate_mtl(&mtl_path, &bytes) {
+            *mtl_error.borrow_mut() = Some(e);
+            return Err(tobj::LoadError::MaterialParseError);
+        }
         tobj::load_mtl_buf(&mut bytes.as_slice())
-    })
-    .map_err(|e| bad(path, 0, format!("cannot load OBJ: {e}")))?;
+    });
+    if let Some(e) = mtl_error.into_inner() {
+        return Err(e);
+    }
+    let (models, materials) = loaded.map_err(|e| bad(path, 0, format!("cannot load OBJ: {e}")))?;
     let materials = match (materials, &mtllib) {
         (Ok(m), _) => m,
         (Err(e), Some((line, name))) => {

@@ -393,6 +393,18 @@ fn bad_scene_files_are_refused_naming_file_and_line() {
         ),
         (&[], "[camera]\nvfov_deg = ", &["scene.toml:2:"]),
         (
+            // Found by the scene fuzz target: tobj panicked on a colour with two numbers.
+            &[
+                (
+                    "m.obj",
+                    "mtllib m.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+                ),
+                ("m.mtl", "newmtl a\nKd 0.8 080\n"),
+            ],
+            mesh,
+            &["m.mtl:2:", "Kd 0.8 080", "three numbers"],
+        ),
+        (
             &[],
             "[camera]\nvfov_deg = 400.0\n",
             &["scene.toml", "camera.vfov_deg = 400", "1..=170"],

@@ -7,7 +7,9 @@ use std::process::Command;
 use bevy_ecs::prelude::*;
 use eyeglare::composite::{Composite, SourceFrame};
 use eyeglare::config::GlareConfig;
-use eyeglare::convolve::{FftConvolver, convolve_direct, kernel_radius, resample_psf};
+use eyeglare::convolve::{
+    Convolver, FftConvolver, TiledConvolver, convolve_direct, kernel_radius, resample_psf,
+};
 use eyeglare::psf::Psf;
 use eyeglare::render::HdrImage;
 use eyeglare::systems::convolve_glare;
@@ -26,6 +28,7 @@ fn fft_convolution_equals_direct_convolution() {
         (40, 23, 9),
         (64, 64, 15),
         (9, 30, 7),
+        (300, 170, 31),
     ] {
         let mut s = (w * h * k) as u64;
         let planes: Vec<Vec<f32>> = (0..3)
@@ -34,30 +37,52 @@ fn fft_convolution_equals_direct_convolution() {
         let kernels: Vec<Vec<f32>> = (0..3)
             .map(|_| (0..k * k).map(|_| lcg(&mut s)).collect())
             .collect();
-        let mut out = vec![vec![0f32; w * h]; 3];
-        let mut conv = FftConvolver::new(w, h, k, 3);
-        let [o0, o1, o2] = &mut out[..] else {
-            unreachable!()
-        };
-        conv.convolve(
-            [&planes[0], &planes[1], &planes[2]],
-            [&kernels[0], &kernels[1], &kernels[2]],
-            k,
-            [o0, o1, o2],
-        );
-        for c in 0..3 {
-            let slow = convolve_direct(&planes[c], w, h, &kernels[c], k);
-            let peak = slow.iter().cloned().fold(0.0, f64::max);
-            let err = out[c]
-                .iter()
-                .zip(&slow)
-                .map(|(a, b)| (f64::from(*a) - b).abs())
-                .fold(0.0, f64::max);
-            assert!(
-                err / peak < 1e-5,
-                "{w}x{h}, k {k}, channel {c}: max error {:.2e} of peak",
-                err / peak
+        // The whole-plane convolver, tiles of several sides (a tile just wider than the kernel, one
+        // larger than the image), and whichever the cost model picks.
+        let convolvers: Vec<(String, Convolver)> = vec![
+            (
+                "whole".into(),
+                Convolver::Whole(FftConvolver::new(w, h, k, 3)),
+            ),
+            (
+                format!("tiles {}", k + 1),
+                Convolver::Tiled(TiledConvolver::new(w, h, k, k + 1, 3)),
+            ),
+            (
+                format!("tiles {}", 2 * k + 2),
+                Convolver::Tiled(TiledConvolver::new(w, h, k, 2 * k + 2, 3)),
+            ),
+            (
+                "tiles 96".into(),
+                Convolver::Tiled(TiledConvolver::new(w, h, k, 96, 3)),
+            ),
+            ("picked".into(), Convolver::new(w, h, k)),
+        ];
+        for (name, mut conv) in convolvers {
+            let mut out = vec![vec![0f32; w * h]; 3];
+            let [o0, o1, o2] = &mut out[..] else {
+                unreachable!()
+            };
+            conv.convolve(
+                [&planes[0], &planes[1], &planes[2]],
+                [&kernels[0], &kernels[1], &kernels[2]],
+                k,
+                [o0, o1, o2],
             );
+            for c in 0..3 {
+                let slow = convolve_direct(&planes[c], w, h, &kernels[c], k);
+                let peak = slow.iter().cloned().fold(0.0, f64::max);
+                let err = out[c]
+                    .iter()
+                    .zip(&slow)
+                    .map(|(a, b)| (f64::from(*a) - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    err / peak < 1e-5,
+                    "{name}: {w}x{h}, k {k}, channel {c}: max error {:.2e} of peak",
+                    err / peak
+                );
+            }
         }
     }
 }
