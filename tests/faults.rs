@@ -296,8 +296,8 @@ fn rss_kb(pid: u32) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// A long `psf` run keeps its resident memory flat: after the first fifth of the run it grows by at most
-/// 5 %. CI runs 3000 frames at 64²; `EYEGLARE_LONG_FRAMES=10000 EYEGLARE_LONG_GRID=256` runs the full
+/// A long `psf` run keeps its resident memory flat: its peak over the last fifth of the frames is at most
+/// 5 % above its peak over the second fifth. CI runs 3000 frames at 64²; `EYEGLARE_LONG_FRAMES=10000 EYEGLARE_LONG_GRID=256` runs the full
 /// check (about 8 GB of output in the temporary folder). Every EXR writer refuses NaN and infinite
 /// samples, so a run that succeeds wrote none.
 #[test]
@@ -330,21 +330,32 @@ fn a_long_psf_run_keeps_its_memory_flat() {
     let status = child.wait_with_output().unwrap();
     assert!(status.status.success(), "{}", stderr(&status));
     assert!(out.join(format!("psf_{:04}.exr", frames - 1)).is_file());
-    // Samples once a fifth of the frames were written.
-    let warm: Vec<u64> = samples
-        .iter()
-        .filter(|(written, _)| *written as u64 >= 2 * frames / 5)
-        .map(|s| s.1)
-        .collect();
-    assert!(
-        warm.len() >= 10,
-        "too few samples after warm-up: {}",
-        warm.len()
+    // Peak RSS over the second fifth of the frames against the peak over the last fifth (before the
+    // end-of-run plot, which draws into a 3.5 MB buffer once). Peaks, not single samples: each frame
+    // allocates and frees its encoded files, so RSS swings by about an EXR's size within a frame.
+    let files = 2 * frames as usize;
+    let window = |from: usize, to: usize| {
+        samples
+            .iter()
+            .filter(|(written, _)| (from..to).contains(written))
+            .map(|s| s.1)
+            .collect::<Vec<u64>>()
+    };
+    let (early, late) = (
+        window(files / 5, 2 * files / 5),
+        window(4 * files / 5, files),
     );
-    let (first, max) = (warm[0], *warm.iter().max().unwrap());
+    assert!(
+        early.len() >= 5 && late.len() >= 5,
+        "too few samples: {} and {}",
+        early.len(),
+        late.len()
+    );
+    let (first, max) = (*early.iter().max().unwrap(), *late.iter().max().unwrap());
     let growth = max as f64 / first as f64 - 1.0;
     eprintln!(
-        "{frames} frames at {grid}²: RSS {first} kB after warm-up, max {max} kB ({:+.2} %), {} samples",
+        "{frames} frames at {grid}²: peak RSS {first} kB over frames 20–40 %, {max} kB over 80–100 % \
+         ({:+.2} %), {} samples",
         100.0 * growth,
         samples.len()
     );
