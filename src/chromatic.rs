@@ -172,10 +172,9 @@ pub struct ScaledChromatic {
     gains: Vec<[f32; 3]>,
     /// Summed-area table of this frame's mono PSF, (N + 1)².
     sat: Vec<f64>,
-    /// One blended source row per output row (N × N), so rows run in parallel without allocating.
+    /// Per output row a blended source row and a gathered row (2N × N), so rows run in parallel
+    /// without allocating.
     blend: Vec<f32>,
-    /// XYZ accumulators per output pixel, interleaved (N × N).
-    xyz: Vec<[f32; 3]>,
 }
 
 impl ScaledChromatic {
@@ -194,8 +193,7 @@ impl ScaledChromatic {
             xyz_to_rgb,
             gains,
             sat: vec![0.0; (n + 1) * (n + 1)],
-            blend: vec![0.0; n * n],
-            xyz: vec![[0.0; 3]; n * n],
+            blend: vec![0.0; 2 * n * n],
         }
     }
 
@@ -214,52 +212,120 @@ impl ScaledChromatic {
             });
         let (maps, weights, m) = (&self.maps, &self.gains, &self.xyz_to_rgb);
         let [r_out, g_out, b_out] = rgb;
+        // R, G and B rows accumulate X, Y and Z, converted in place at the end of each row.
         r_out
             .par_chunks_mut(n)
             .zip(g_out.par_chunks_mut(n))
             .zip(b_out.par_chunks_mut(n))
-            .zip(self.blend.par_chunks_mut(n))
-            .zip(self.xyz.par_chunks_mut(n))
+            .zip(self.blend.par_chunks_mut(2 * n))
             .enumerate()
-            .for_each(|(row, ((((r, g), b), blend), xyz))| {
-                xyz.fill([0.0; 3]);
-                for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
-                    if row < map.lo || row >= map.hi {
-                        continue;
-                    }
-                    // Vertical: blend the two source rows over the columns this wavelength reads.
-                    let i0 = map.index[row] as usize;
-                    let fy = map.frac[row];
-                    let (j_lo, j_hi) = (
-                        map.index[map.lo] as usize,
-                        map.index[map.hi - 1] as usize + 2,
-                    );
-                    let top = &mono[i0 * n + j_lo..i0 * n + j_hi];
-                    let bottom = &mono[(i0 + 1) * n + j_lo..(i0 + 1) * n + j_hi];
-                    for ((out, &a), &b) in blend[j_lo..j_hi].iter_mut().zip(top).zip(bottom) {
-                        *out = a + fy * (b - a);
-                    }
-                    // Horizontal: gather along the blended row and accumulate XYZ.
-                    let (lo, hi) = (map.lo, map.hi);
-                    for ((acc, &j), &f) in xyz[lo..hi]
-                        .iter_mut()
-                        .zip(&map.index[lo..hi])
-                        .zip(&map.frac[lo..hi])
-                    {
-                        let j = j as usize;
-                        let (b0, b1) = (blend[j], blend[j + 1]);
-                        let v = b0 + f * (b1 - b0);
-                        acc[0] += wx * v;
-                        acc[1] += wy * v;
-                        acc[2] += wz * v;
-                    }
-                }
-                for (k, &[x, y, z]) in xyz.iter().enumerate() {
-                    r[k] = m[0][0] * x + m[0][1] * y + m[0][2] * z;
-                    g[k] = m[1][0] * x + m[1][1] * y + m[1][2] * z;
-                    b[k] = m[2][0] * x + m[2][1] * y + m[2][2] * z;
-                }
+            .for_each(|(row, (((x, y), z), scratch))| {
+                integrate_row(row, n, mono, maps, weights, m, [x, y, z], scratch);
             });
+    }
+}
+
+/// One output row of [`ScaledChromatic::integrate`]: every wavelength's bilinear sample of `mono`
+/// accumulated as XYZ into `xyz` (three rows of N), then converted to RGB in place. `scratch` (2N) holds
+/// the vertically blended source row and the gathered row. Dispatches to an AVX2 build of the same code
+/// where the CPU has it (the same operations in the same order, so the same bits: Rust never fuses a
+/// multiply and an add on its own).
+#[allow(clippy::too_many_arguments, unsafe_code)]
+fn integrate_row(
+    row: usize,
+    n: usize,
+    mono: &[f32],
+    maps: &[AxisMap],
+    weights: &[[f32; 3]],
+    m: &[[f32; 3]; 3],
+    xyz: [&mut [f32]; 3],
+    scratch: &mut [f32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe { integrate_row_avx2(row, n, mono, maps, weights, m, xyz, scratch) };
+        return;
+    }
+    integrate_row_body(row, n, mono, maps, weights, m, xyz, scratch);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn integrate_row_avx2(
+    row: usize,
+    n: usize,
+    mono: &[f32],
+    maps: &[AxisMap],
+    weights: &[[f32; 3]],
+    m: &[[f32; 3]; 3],
+    xyz: [&mut [f32]; 3],
+    scratch: &mut [f32],
+) {
+    integrate_row_body(row, n, mono, maps, weights, m, xyz, scratch);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn integrate_row_body(
+    row: usize,
+    n: usize,
+    mono: &[f32],
+    maps: &[AxisMap],
+    weights: &[[f32; 3]],
+    m: &[[f32; 3]; 3],
+    xyz: [&mut [f32]; 3],
+    scratch: &mut [f32],
+) {
+    let [xs, ys, zs] = xyz;
+    xs.fill(0.0);
+    ys.fill(0.0);
+    zs.fill(0.0);
+    let (blend, gathered) = scratch.split_at_mut(n);
+    for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
+        if row < map.lo || row >= map.hi {
+            continue;
+        }
+        // Vertical: blend the two source rows over the columns this wavelength reads.
+        let i0 = map.index[row] as usize;
+        let fy = map.frac[row];
+        let (j_lo, j_hi) = (
+            map.index[map.lo] as usize,
+            map.index[map.hi - 1] as usize + 2,
+        );
+        let top = &mono[i0 * n + j_lo..i0 * n + j_hi];
+        let bottom = &mono[(i0 + 1) * n + j_lo..(i0 + 1) * n + j_hi];
+        for ((out, &a), &b) in blend[j_lo..j_hi].iter_mut().zip(top).zip(bottom) {
+            *out = a + fy * (b - a);
+        }
+        // Horizontal: gather along the blended row, then accumulate X, Y, Z over contiguous runs.
+        let (lo, hi) = (map.lo, map.hi);
+        for ((v, &j), &f) in gathered[lo..hi]
+            .iter_mut()
+            .zip(&map.index[lo..hi])
+            .zip(&map.frac[lo..hi])
+        {
+            let j = j as usize;
+            let (b0, b1) = (blend[j], blend[j + 1]);
+            *v = b0 + f * (b1 - b0);
+        }
+        for (((x, y), z), &v) in xs[lo..hi]
+            .iter_mut()
+            .zip(&mut ys[lo..hi])
+            .zip(&mut zs[lo..hi])
+            .zip(&gathered[lo..hi])
+        {
+            *x += wx * v;
+            *y += wy * v;
+            *z += wz * v;
+        }
+    }
+    for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
+        let (x, y, z) = (*r, *g, *b);
+        *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;
+        *g = m[1][0] * x + m[1][1] * y + m[1][2] * z;
+        *b = m[2][0] * x + m[2][1] * y + m[2][2] * z;
     }
 }
 
@@ -323,6 +389,40 @@ pub fn rescale_naive(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_dispatched_row_has_the_bits_of_the_portable_row() {
+        let n = 96;
+        let mono: Vec<f32> = (0..n * n)
+            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(3))
+            .collect();
+        let maps: Vec<AxisMap> = (0..16)
+            .map(|i| AxisMap::new(n, 0.7 + 0.04 * i as f64, DVec3::new(0.3, 0.5, 0.2)))
+            .collect();
+        let weights: Vec<[f32; 3]> = (0..16).map(|i| [0.1 * i as f32, 0.2, 0.05]).collect();
+        let m = [[3.2, -1.5, -0.5], [-0.97, 1.88, 0.04], [0.06, -0.2, 1.06]];
+        for row in [0, 13, 48, 95] {
+            let mut a = vec![vec![0f32; n]; 3];
+            let mut b = vec![vec![0f32; n]; 3];
+            let (mut sa, mut sb) = (vec![0f32; 2 * n], vec![0f32; 2 * n]);
+            let [a0, a1, a2] = &mut a[..] else {
+                unreachable!()
+            };
+            integrate_row(row, n, &mono, &maps, &weights, &m, [a0, a1, a2], &mut sa);
+            let [b0, b1, b2] = &mut b[..] else {
+                unreachable!()
+            };
+            integrate_row_body(row, n, &mono, &maps, &weights, &m, [b0, b1, b2], &mut sb);
+            for c in 0..3 {
+                assert!(
+                    a[c].iter()
+                        .zip(&b[c])
+                        .all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "row {row}, channel {c}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn gains_make_each_wavelength_keep_its_energy() {

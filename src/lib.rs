@@ -21,7 +21,9 @@
 //! println!("pupil {:.2} mm, {:.5}°/sample", state.pupil_mm, psf.degrees_per_pixel);
 //! ```
 
-#![forbid(unsafe_code)]
+// No unsafe code, but for one call: the AVX2 build of the chromatic row loop, behind a CPU check
+// (chromatic::integrate_row).
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod aperture;
