@@ -24,5 +24,56 @@ fn convolve(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group! { name = benches; config = support::criterion(); targets = convolve }
+/// The convolvers alone on three 1920 × 1080 planes with a 47-pixel kernel (a 512² default PSF on a
+/// 40° frame): the whole padded plane against overlap-save tiles of several sides, on 1 thread; and
+/// which one `Convolver::new` picks.
+fn convolvers(c: &mut Criterion) {
+    use eyeglare::convolve::{Convolver, FftConvolver, TiledConvolver};
+    let (w, h, k) = (1920usize, 1080usize, 47usize);
+    let planes: Vec<Vec<f32>> = (0..3)
+        .map(|c| (0..w * h).map(|i| ((i * 31 + c) % 97) as f32).collect())
+        .collect();
+    let kernel: Vec<f32> = (0..k * k).map(|i| 1.0 / (1 + i % 13) as f32).collect();
+    let mut out = vec![vec![0f32; w * h]; 3];
+    let mut group = c.benchmark_group("convolver_1t_1920x1080_k47");
+    let pool = support::pool(1);
+    let sides: &[usize] = if support::quick() {
+        &[192]
+    } else {
+        &[128, 256, 384, 480, 512]
+    };
+    let mut kinds: Vec<(String, Convolver)> = vec![(
+        "whole".into(),
+        Convolver::Whole(FftConvolver::new(w, h, k, 3)),
+    )];
+    for &m in sides {
+        kinds.push((
+            format!("tiles_{m}"),
+            Convolver::Tiled(TiledConvolver::new(w, h, k, m, 3)),
+        ));
+    }
+    if let Convolver::Tiled(t) = Convolver::new(w, h, k) {
+        eprintln!("Convolver::new picks tiles of {}", t.m);
+    }
+    for (name, mut conv) in kinds {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let [o0, o1, o2] = &mut out[..] else {
+                    unreachable!()
+                };
+                pool.install(|| {
+                    conv.convolve(
+                        [&planes[0], &planes[1], &planes[2]],
+                        [&kernel, &kernel, &kernel],
+                        k,
+                        [o0, o1, o2],
+                    )
+                })
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group! { name = benches; config = support::criterion(); targets = convolve, convolvers }
 criterion_main!(benches);

@@ -286,9 +286,9 @@ struct TileScratch {
 /// Each tile yields B = M − k + 1 output pixels per side: the input patch starting r = k/2 pixels before
 /// the block (zero outside the image) is transformed, multiplied by the kernel's M × M spectrum and
 /// transformed back; outputs (i, j) with i, j ≥ 2r are free of circular wrap-around (the linear result at
-/// block pixel (i − 2r, j − 2r)). A tile's buffers fit in cache, and rows of tiles run in parallel, one
-/// preallocated scratch set per tile row, so nothing is allocated per frame and every output pixel comes
-/// from one fixed sequence of operations whatever the thread count.
+/// block pixel (i − 2r, j − 2r)). A tile's buffers fit in cache, and channels × rows of tiles run in
+/// parallel, one preallocated scratch set each, so nothing is allocated per frame and every output pixel
+/// comes from one fixed sequence of operations whatever the thread count.
 pub struct TiledConvolver {
     /// Image width.
     pub w: usize,
@@ -306,7 +306,7 @@ pub struct TiledConvolver {
     col_inv: Arc<dyn Fft<f32>>,
     /// Per channel: the kernel's spectrum, transposed ((M/2 + 1) × M).
     kernel_spectra: Vec<Vec<Complex32>>,
-    /// One scratch set per row of tiles.
+    /// One scratch set per channel and row of tiles (channel-major).
     rows: Vec<TileScratch>,
 }
 
@@ -340,7 +340,7 @@ impl TiledConvolver {
             ],
         };
         let tile_rows = h.div_ceil(block).max(1);
-        let rows = (0..tile_rows).map(|_| scratch()).collect();
+        let rows = (0..tile_rows * channels).map(|_| scratch()).collect();
         Self {
             w,
             h,
@@ -429,50 +429,53 @@ impl TiledConvolver {
         let norm = 1.0 / (m * m) as f32;
         let this = &*self;
         let spectra_ref = &spectra;
-        let [o0, o1, o2] = out;
+        let tile_rows = h.div_ceil(block).max(1);
         let chunk = block * w;
-        rows.par_iter_mut()
-            .zip(o0.par_chunks_mut(chunk))
-            .zip(o1.par_chunks_mut(chunk))
-            .zip(o2.par_chunks_mut(chunk))
+        // Channels × rows of tiles in parallel (12 units for 1080p in tiles of 320: both threads busy).
+        rows.par_chunks_mut(tile_rows)
+            .zip(out.into_par_iter())
             .enumerate()
-            .for_each(|(ty, (((s, c0), c1), c2))| {
-                let oy = ty * block;
-                let rows_here = block.min(h - oy);
-                let outs: [&mut [f32]; 3] = [c0, c1, c2];
-                for (c, out) in outs.into_iter().enumerate() {
-                    for ox in (0..w).step_by(block) {
-                        let cols_here = block.min(w - ox);
-                        this.forward(
-                            s,
-                            images[c],
-                            w,
-                            h,
-                            ox as isize - r as isize,
-                            oy as isize - r as isize,
-                        );
-                        for (v, kk) in s.trans.iter_mut().zip(&spectra_ref[c]) {
-                            *v *= kk;
-                        }
-                        this.col_inv
-                            .process_with_scratch(&mut s.trans, &mut s.scratch_col);
-                        transpose::transpose(&s.trans, &mut s.spec, m, half);
-                        for i in 0..rows_here {
-                            let row = &mut s.spec[(i + 2 * r) * half..(i + 2 * r + 1) * half];
-                            row[0].im = 0.0;
-                            if m % 2 == 0 {
-                                row[half - 1].im = 0.0;
+            .for_each(|(c, (scratches, out))| {
+                scratches
+                    .par_iter_mut()
+                    .zip(out.par_chunks_mut(chunk))
+                    .enumerate()
+                    .for_each(|(ty, (s, out))| {
+                        let oy = ty * block;
+                        let rows_here = block.min(h - oy);
+                        for ox in (0..w).step_by(block) {
+                            let cols_here = block.min(w - ox);
+                            this.forward(
+                                s,
+                                images[c],
+                                w,
+                                h,
+                                ox as isize - r as isize,
+                                oy as isize - r as isize,
+                            );
+                            for (v, kk) in s.trans.iter_mut().zip(&spectra_ref[c]) {
+                                *v *= kk;
                             }
-                            this.c2r
-                                .process_with_scratch(row, &mut s.real, &mut s.scratch_c2r)
-                                .expect("sizes fixed at planning");
-                            let dst = &mut out[i * w + ox..i * w + ox + cols_here];
-                            for (o, v) in dst.iter_mut().zip(&s.real[2 * r..2 * r + cols_here]) {
-                                *o = v * norm;
+                            this.col_inv
+                                .process_with_scratch(&mut s.trans, &mut s.scratch_col);
+                            transpose::transpose(&s.trans, &mut s.spec, m, half);
+                            for i in 0..rows_here {
+                                let row = &mut s.spec[(i + 2 * r) * half..(i + 2 * r + 1) * half];
+                                row[0].im = 0.0;
+                                if m % 2 == 0 {
+                                    row[half - 1].im = 0.0;
+                                }
+                                this.c2r
+                                    .process_with_scratch(row, &mut s.real, &mut s.scratch_c2r)
+                                    .expect("sizes fixed at planning");
+                                let dst = &mut out[i * w + ox..i * w + ox + cols_here];
+                                for (o, v) in dst.iter_mut().zip(&s.real[2 * r..2 * r + cols_here])
+                                {
+                                    *o = v * norm;
+                                }
                             }
                         }
-                    }
-                }
+                    });
             });
         self.kernel_spectra = spectra;
         self.rows = rows;

@@ -50,30 +50,41 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
     );
     // Split: pixels above the threshold are convolved, the rest pass through.
     let threshold = glare.threshold_cd_m2 as f32;
-    for (i, p) in src.rgb.iter().enumerate() {
-        let convolve = luminance(glam::Vec3::from(*p)) > threshold || threshold <= 0.0;
-        for c in 0..3 {
-            bright[c][i] = if convolve { p[c] } else { 0.0 };
-        }
-    }
     let [b0, b1, b2] = bright;
+    for (((p, r), g), b) in src
+        .rgb
+        .iter()
+        .zip(b0.iter_mut())
+        .zip(b1.iter_mut())
+        .zip(b2.iter_mut())
+    {
+        let convolve = threshold <= 0.0 || luminance(glam::Vec3::from(*p)) > threshold;
+        let keep = if convolve { 1.0 } else { 0.0 };
+        (*r, *g, *b) = (p[0] * keep, p[1] * keep, p[2] * keep);
+    }
     let [o0, o1, o2] = convolved;
     let [k0, k1, k2] = kernels;
     convolver.convolve([b0, b1, b2], [k0, k1, k2], k, [o0, o1, o2]);
-    // Crop the margin; add back what passed through.
-    for y in 0..h {
-        for x in 0..w {
-            let i = (y + m) * fw + x + m;
-            let p = src.rgb[i];
-            let pixel = &mut output.rgb[y * w + x];
-            for c in 0..3 {
-                let passed = p[c] - [&b0, &b1, &b2][c][i];
-                pixel[c] = if *closed {
-                    0.0
-                } else {
-                    [&o0, &o1, &o2][c][i] + passed
-                };
-            }
+    // Crop the margin; add back what passed through (the source minus its bright part).
+    if *closed {
+        output.rgb.fill([0.0; 3]);
+        return;
+    }
+    for (y, dst) in output.rgb.chunks_exact_mut(w).enumerate() {
+        let i = (y + m) * fw + m;
+        let rows = (
+            &src.rgb[i..i + w],
+            [&b0[i..i + w], &b1[i..i + w], &b2[i..i + w]],
+            [&o0[i..i + w], &o1[i..i + w], &o2[i..i + w]],
+        );
+        let (p, [b0, b1, b2], [o0, o1, o2]) = rows;
+        for (x, pixel) in dst.iter_mut().enumerate() {
+            let p = p[x];
+            *pixel = [
+                o0[x] + (p[0] - b0[x]),
+                o1[x] + (p[1] - b1[x]),
+                o2[x] + (p[2] - b2[x]),
+            ];
         }
     }
 }
