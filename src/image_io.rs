@@ -243,6 +243,7 @@ fn open_source(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> 
 fn check_exr_size(
     source: &mut dyn ImageSource,
     bad: &dyn Fn(String) -> Error,
+    square: bool,
 ) -> Result<(), Error> {
     let meta = exr::meta::MetaData::read_from_buffered(&mut *source, false)
         .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
@@ -260,14 +261,25 @@ fn check_exr_size(
             size.0, size.1
         )));
     }
+    if square && size.0 != size.1 {
+        return Err(not_square(size.0, size.1, bad));
+    }
     Ok(())
 }
 
-/// Decodes a PNG, JPEG or Radiance HDR, refusing sides outside 1..=`MAX_IMAGE_SIDE` from its header
-/// (before decoding pixels); returns the image and its detected format.
+fn not_square(w: usize, h: usize, bad: &dyn Fn(String) -> Error) -> Error {
+    bad(format!(
+        "size {w}x{h}: allowed a square image (it spans the square aperture grid)"
+    ))
+}
+
+/// Decodes a PNG, JPEG or Radiance HDR, refusing sides outside 1..=`MAX_IMAGE_SIDE` (and, with
+/// `square`, unequal sides) from its header, before decoding pixels: a small file declaring a huge image
+/// costs nothing. Returns the image and its detected format.
 fn decode_image(
     source: &mut dyn ImageSource,
     bad: &dyn Fn(String) -> Error,
+    square: bool,
 ) -> Result<(image::DynamicImage, Option<image::ImageFormat>), Error> {
     use image::ImageDecoder;
     let reader = image::ImageReader::new(source)
@@ -282,6 +294,9 @@ fn decode_image(
         return Err(bad(format!(
             "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
         )));
+    }
+    if square && w != h {
+        return Err(not_square(w as usize, h as usize, bad));
     }
     let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| bad(format!("not a readable image ({e})")))?;
@@ -312,7 +327,7 @@ pub fn aperture_from_source(
         ))
     };
     let (w, h, grey) = if is_exr {
-        check_exr_size(source, &bad)?;
+        check_exr_size(source, &bad, true)?;
         let image = read()
             .no_deep_data()
             .largest_resolution_level()
@@ -331,7 +346,7 @@ pub fn aperture_from_source(
         let values: Vec<f32> = pick.sample_data.values_as_f32().collect();
         (layer.size.0, layer.size.1, values)
     } else {
-        let (img, _) = decode_image(source, &bad)?;
+        let (img, _) = decode_image(source, &bad, true)?;
         let (w, h) = (img.width(), img.height());
         let luma = img.to_luma32f();
         (w as usize, h as usize, luma.into_raw())
@@ -436,7 +451,7 @@ pub fn input_frame_from_source(
         ))
     };
     let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if is_exr {
-        check_exr_size(source, &bad)?;
+        check_exr_size(source, &bad, false)?;
         let image = read()
             .no_deep_data()
             .largest_resolution_level()
@@ -460,7 +475,7 @@ pub fn input_frame_from_source(
         let (w, pixels) = image.layer_data.channel_data.pixels;
         (w, pixels.len() / w.max(1), pixels)
     } else {
-        let (img, format) = decode_image(source, &bad)?;
+        let (img, format) = decode_image(source, &bad, false)?;
         let (w, h) = (img.width() as usize, img.height() as usize);
         let linear = format == Some(image::ImageFormat::Hdr);
         let data = img.to_rgb32f();

@@ -220,10 +220,20 @@ fn malformed_aperture_images_and_spectra_are_refused() {
     std::fs::write(&huge, exr_with_window(20_000, 20_000)).unwrap();
     let huge_png = dir.join("huge.png");
     std::fs::write(&huge_png, png_with_header(40_000, 40_000, 8)).unwrap();
+    // Found by the aperture fuzz target: 862 bytes of JPEG declaring 8968 × 11784 pixels took 2.2 s and
+    // 730 MB to decode before being refused as not square; now refused from its header.
+    let bomb = dir.join("bomb.jpg");
+    let fuzzed = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fuzz/regressions/aperture/slow-unit-03c2e751290623515b93f5d22ae39930b1088eee"
+    ))
+    .unwrap();
+    std::fs::write(&bomb, &fuzzed[1..]).unwrap();
     let text = dir.join("text.png");
     std::fs::write(&text, b"this is not an image at all\n").unwrap();
     for (image, fragments) in [
         (&depth, vec!["depth5.png", "not a readable image"]),
+        (&bomb, vec!["bomb.jpg", "size 8968x11784", "square"]),
         (&huge, vec!["huge.exr", "size 20001x20001", "1..=16384"]),
         (&huge_png, vec!["huge.png", "size 40000x40000", "1..=16384"]),
         (&text, vec!["text.png", "not a readable image"]),
