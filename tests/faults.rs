@@ -196,7 +196,7 @@ fn a_full_disk_gives_a_clear_error_and_keeps_written_frames() {
     assert!(o.status.success(), "{}", stderr(&o));
     let reference = files(&reference_dir);
 
-    // A file-size limit (works unprivileged): frame files (≈ 50 kB) fit, the state plot (≈ 0.5 MB) does
+    // A file-size limit (works unprivileged): frame files (≈ 50 kB) fit, the state plot (≈ 0.4 MB) does
     // not, so the run fails at its end with every frame written.
     let limited = base.join("limited");
     let o = Command::new("bash")
