@@ -40,7 +40,7 @@ fn convolvers(c: &mut Criterion) {
     let sides: &[usize] = if support::quick() {
         &[192]
     } else {
-        &[128, 256, 384, 480, 512]
+        &[128, 256, 320, 384, 512]
     };
     let mut kinds: Vec<(String, Convolver)> = vec![(
         "whole".into(),
