@@ -137,6 +137,37 @@ struct Channel {
     scratch_col: Vec<Complex32>,
 }
 
+/// The 1-D plans of a real 2-D transform of pw × ph: rows real-to-complex and back (realfft), columns
+/// complex forward and inverse (rustfft); shared by both convolvers.
+struct Plans2d {
+    r2c: Arc<dyn RealToComplex<f32>>,
+    c2r: Arc<dyn ComplexToReal<f32>>,
+    col_fwd: Arc<dyn Fft<f32>>,
+    col_inv: Arc<dyn Fft<f32>>,
+}
+
+impl Plans2d {
+    fn new(pw: usize, ph: usize) -> Self {
+        let mut real_planner = RealFftPlanner::<f32>::new();
+        let mut planner = FftPlanner::<f32>::new();
+        Self {
+            r2c: real_planner.plan_fft_forward(pw),
+            c2r: real_planner.plan_fft_inverse(pw),
+            col_fwd: planner.plan_fft_forward(ph),
+            col_inv: planner.plan_fft_inverse(ph),
+        }
+    }
+
+    /// Scratch for in-place column transforms either way.
+    fn column_scratch(&self) -> Vec<Complex32> {
+        let len = self
+            .col_fwd
+            .get_inplace_scratch_len()
+            .max(self.col_inv.get_inplace_scratch_len());
+        vec![Complex32::new(0.0, 0.0); len]
+    }
+}
+
 /// FFT convolution of w × h planes with centred kernels of side ≤ k, plans and buffers made once.
 /// Rows are real-to-complex transforms; the column pass transposes the half spectrum so that all its
 /// FFTs run as one batched, contiguous call.
@@ -149,10 +180,7 @@ pub struct FftConvolver {
     pub k: usize,
     /// Padded width and height.
     pub padded: (usize, usize),
-    r2c: Arc<dyn RealToComplex<f32>>,
-    c2r: Arc<dyn ComplexToReal<f32>>,
-    col_fwd: Arc<dyn Fft<f32>>,
-    col_inv: Arc<dyn Fft<f32>>,
+    plans: Plans2d,
     channels: Vec<Channel>,
 }
 
@@ -160,12 +188,7 @@ impl FftConvolver {
     /// Plans for `channels` planes of w × h and kernels up to k × k.
     pub fn new(w: usize, h: usize, k: usize, channels: usize) -> Self {
         let (pw, ph) = (smooth_size(w + k - 1), smooth_size(h + k - 1));
-        let mut real_planner = RealFftPlanner::<f32>::new();
-        let r2c = real_planner.plan_fft_forward(pw);
-        let c2r = real_planner.plan_fft_inverse(pw);
-        let mut planner = FftPlanner::<f32>::new();
-        let col_fwd = planner.plan_fft_forward(ph);
-        let col_inv = planner.plan_fft_inverse(ph);
+        let plans = Plans2d::new(pw, ph);
         let half = pw / 2 + 1;
         let zero = Complex32::new(0.0, 0.0);
         let make = || Channel {
@@ -173,14 +196,9 @@ impl FftConvolver {
             columns: vec![zero; half * ph],
             kernel_columns: vec![zero; half * ph],
             real: vec![0.0; pw],
-            scratch_r2c: r2c.make_scratch_vec(),
-            scratch_c2r: c2r.make_scratch_vec(),
-            scratch_col: vec![
-                zero;
-                col_fwd
-                    .get_inplace_scratch_len()
-                    .max(col_inv.get_inplace_scratch_len())
-            ],
+            scratch_r2c: plans.r2c.make_scratch_vec(),
+            scratch_c2r: plans.c2r.make_scratch_vec(),
+            scratch_col: plans.column_scratch(),
         };
         let channels = (0..channels).map(|_| make()).collect();
         Self {
@@ -188,10 +206,7 @@ impl FftConvolver {
             h,
             k,
             padded: (pw, ph),
-            r2c,
-            c2r,
-            col_fwd,
-            col_inv,
+            plans,
             channels,
         }
     }
@@ -211,7 +226,12 @@ impl FftConvolver {
             self.k
         );
         let (w, h, (pw, ph)) = (self.w, self.h, self.padded);
-        let (r2c, c2r, col_fwd, col_inv) = (&self.r2c, &self.c2r, &self.col_fwd, &self.col_inv);
+        let Plans2d {
+            r2c,
+            c2r,
+            col_fwd,
+            col_inv,
+        } = &self.plans;
         let r = k / 2;
         let half = pw / 2 + 1;
         // 2-D forward transform of a zero-padded sw × sh plane into `columns` (transposed: half × ph).
@@ -300,10 +320,7 @@ pub struct TiledConvolver {
     pub m: usize,
     /// Output block side B = M − k + 1.
     pub block: usize,
-    r2c: Arc<dyn RealToComplex<f32>>,
-    c2r: Arc<dyn ComplexToReal<f32>>,
-    col_fwd: Arc<dyn Fft<f32>>,
-    col_inv: Arc<dyn Fft<f32>>,
+    plans: Plans2d,
     /// Per channel: the kernel's spectrum, transposed ((M/2 + 1) × M).
     kernel_spectra: Vec<Vec<Complex32>>,
     /// One scratch set per channel and row of tiles (channel-major).
@@ -318,26 +335,16 @@ impl TiledConvolver {
             "tile side {m} must be at least the odd kernel side {k}"
         );
         let block = m - k + 1;
-        let mut real_planner = RealFftPlanner::<f32>::new();
-        let r2c = real_planner.plan_fft_forward(m);
-        let c2r = real_planner.plan_fft_inverse(m);
-        let mut planner = FftPlanner::<f32>::new();
-        let col_fwd = planner.plan_fft_forward(m);
-        let col_inv = planner.plan_fft_inverse(m);
+        let plans = Plans2d::new(m, m);
         let half = m / 2 + 1;
         let zero = Complex32::new(0.0, 0.0);
         let scratch = || TileScratch {
             spec: vec![zero; m * half],
             trans: vec![zero; m * half],
             real: vec![0.0; m],
-            scratch_r2c: r2c.make_scratch_vec(),
-            scratch_c2r: c2r.make_scratch_vec(),
-            scratch_col: vec![
-                zero;
-                col_fwd
-                    .get_inplace_scratch_len()
-                    .max(col_inv.get_inplace_scratch_len())
-            ],
+            scratch_r2c: plans.r2c.make_scratch_vec(),
+            scratch_c2r: plans.c2r.make_scratch_vec(),
+            scratch_col: plans.column_scratch(),
         };
         let tile_rows = h.div_ceil(block).max(1);
         let rows = (0..tile_rows * channels).map(|_| scratch()).collect();
@@ -347,10 +354,7 @@ impl TiledConvolver {
             k,
             m,
             block,
-            r2c,
-            c2r,
-            col_fwd,
-            col_inv,
+            plans,
             kernel_spectra: vec![vec![zero; m * half]; channels],
             rows,
         }
@@ -392,12 +396,14 @@ impl TiledConvolver {
             s.real.fill(0.0);
             let at = (xa as isize - x0) as usize;
             s.real[at..at + (xb - xa)].copy_from_slice(&src[y * sw + xa..y * sw + xb]);
-            self.r2c
+            self.plans
+                .r2c
                 .process_with_scratch(&mut s.real, row, &mut s.scratch_r2c)
                 .expect("sizes fixed at planning");
         }
         transpose::transpose(&s.spec, &mut s.trans, half, m);
-        self.col_fwd
+        self.plans
+            .col_fwd
             .process_with_scratch(&mut s.trans, &mut s.scratch_col);
     }
 
@@ -456,7 +462,8 @@ impl TiledConvolver {
                             for (v, kk) in s.trans.iter_mut().zip(&spectra_ref[c]) {
                                 *v *= kk;
                             }
-                            this.col_inv
+                            this.plans
+                                .col_inv
                                 .process_with_scratch(&mut s.trans, &mut s.scratch_col);
                             transpose::transpose(&s.trans, &mut s.spec, m, half);
                             for i in 0..rows_here {
@@ -465,7 +472,8 @@ impl TiledConvolver {
                                 if m % 2 == 0 {
                                     row[half - 1].im = 0.0;
                                 }
-                                this.c2r
+                                this.plans
+                                    .c2r
                                     .process_with_scratch(row, &mut s.real, &mut s.scratch_c2r)
                                     .expect("sizes fixed at planning");
                                 let dst = &mut out[i * w + ox..i * w + ox + cols_here];
