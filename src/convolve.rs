@@ -168,6 +168,24 @@ impl Plans2d {
     }
 }
 
+/// One row's half spectrum back to real samples. The DC and Nyquist bins of a real signal's spectrum
+/// have no imaginary part; rounding leaves a little there, which the inverse would refuse, so it is
+/// cleared first.
+fn inverse_row(
+    c2r: &dyn ComplexToReal<f32>,
+    row: &mut [Complex32],
+    real: &mut [f32],
+    scratch: &mut [Complex32],
+) {
+    let half = row.len();
+    row[0].im = 0.0;
+    if real.len() % 2 == 0 {
+        row[half - 1].im = 0.0;
+    }
+    c2r.process_with_scratch(row, real, scratch)
+        .expect("sizes fixed at planning");
+}
+
 /// FFT convolution of w × h planes with centred kernels of side ≤ k, plans and buffers made once.
 /// Rows are real-to-complex transforms; the column pass transposes the half spectrum so that all its
 /// FFTs run as one batched, contiguous call.
@@ -274,13 +292,7 @@ impl FftConvolver {
                 let norm = 1.0 / (pw * ph) as f32;
                 for y in 0..h {
                     let row = &mut ch.rows[(y + r) * half..(y + r + 1) * half];
-                    // The DC and Nyquist bins of a real signal's spectrum have no imaginary part.
-                    row[0].im = 0.0;
-                    if pw % 2 == 0 {
-                        row[half - 1].im = 0.0;
-                    }
-                    c2r.process_with_scratch(row, &mut ch.real, &mut ch.scratch_c2r)
-                        .expect("sizes fixed at planning");
+                    inverse_row(c2r.as_ref(), row, &mut ch.real, &mut ch.scratch_c2r);
                     for (o, v) in out[y * w..(y + 1) * w].iter_mut().zip(&ch.real[r..r + w]) {
                         *o = v * norm;
                     }
@@ -408,7 +420,7 @@ impl TiledConvolver {
     }
 
     /// Convolves plane c of `images` with kernel c of `kernels` (side `k`, centred), writing w × h results
-    /// into `out`. Rows of tiles in parallel; allocates nothing.
+    /// into `out`. Channels × rows of tiles in parallel; allocates nothing.
     pub fn convolve(
         &mut self,
         images: [&[f32]; 3],
@@ -468,14 +480,12 @@ impl TiledConvolver {
                             transpose::transpose(&s.trans, &mut s.spec, m, half);
                             for i in 0..rows_here {
                                 let row = &mut s.spec[(i + 2 * r) * half..(i + 2 * r + 1) * half];
-                                row[0].im = 0.0;
-                                if m % 2 == 0 {
-                                    row[half - 1].im = 0.0;
-                                }
-                                this.plans
-                                    .c2r
-                                    .process_with_scratch(row, &mut s.real, &mut s.scratch_c2r)
-                                    .expect("sizes fixed at planning");
+                                inverse_row(
+                                    this.plans.c2r.as_ref(),
+                                    row,
+                                    &mut s.real,
+                                    &mut s.scratch_c2r,
+                                );
                                 let dst = &mut out[i * w + ox..i * w + ox + cols_here];
                                 for (o, v) in dst.iter_mut().zip(&s.real[2 * r..2 * r + cols_here])
                                 {
