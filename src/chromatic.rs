@@ -41,6 +41,9 @@ pub struct AxisMap {
     pub frac: Vec<f32>,
     /// Total bilinear weight A(j) each source index receives over all outputs.
     pub received: Vec<f32>,
+    /// The footprint [first, end) along this axis: the source samples whose positions map into the
+    /// window [−½, N − ½] under x ↦ c + s(x − c).
+    pub footprint: (usize, usize),
 }
 
 impl AxisMap {
@@ -65,6 +68,11 @@ impl AxisMap {
             lo = lo.min(k);
             hi = hi.max(k + 1);
         }
+        let edge_lo = (c + scale * (-0.5 - c)).max(-0.5);
+        let edge_hi = (c + scale * ((n - 1) as f64 + 0.5 - c)).min(n as f64 - 0.5);
+        let first = edge_lo.ceil().max(0.0) as usize;
+        let end = (edge_hi.floor().max(0.0) as usize).min(n - 1) + 1;
+        let footprint = (first.min(end), end);
         let s2 = scale * scale;
         let weight = [
             (xyz.x * s2) as f32,
@@ -79,6 +87,7 @@ impl AxisMap {
             index,
             frac,
             received,
+            footprint,
         }
     }
 
@@ -112,36 +121,94 @@ pub fn dot8(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
-/// The summed-area table of an N × N plane: `sat[(i)(n + 1) + j]` = Σ of rows < i, columns < j.
-pub fn summed_area(plane: &[f32], n: usize, sat: &mut [f64]) {
-    let w = n + 1;
-    sat[..w].fill(0.0);
-    for i in 0..n {
-        let mut run = 0.0f64;
-        sat[(i + 1) * w] = 0.0;
-        for j in 0..n {
-            run += f64::from(plane[i * n + j]);
-            sat[(i + 1) * w + j + 1] = sat[i * w + j + 1] + run;
+/// A sum of f32 samples in f64 with eight independent accumulators (so it vectorises; fixed order).
+#[inline]
+fn sum_f64(values: &[f32]) -> f64 {
+    let chunks = values.chunks_exact(8);
+    let tail: f64 = chunks.remainder().iter().map(|&v| f64::from(v)).sum();
+    let mut acc = [0f64; 8];
+    for c in chunks {
+        for l in 0..8 {
+            acc[l] += f64::from(c[l]);
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// The oracle of the footprint energy: Σ of `mono` over the map's footprint square, one sample at a time.
+pub fn footprint_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
+    let (a, b) = map.footprint;
+    (a..b)
+        .flat_map(|i| (a..b).map(move |j| f64::from(mono[i * n + j])))
+        .sum()
+}
+
+/// Footprint energies of all wavelengths in one pass over the plane. The footprints are centred squares
+/// [a, b)²; their edges, sorted, cut every row into segments whose sums (f64) are prefix-summed per row,
+/// so a square's energy is Σ over its rows of one difference of prefixes. Rows run in parallel; each
+/// value comes from one fixed sequence of additions whatever the thread count.
+#[derive(Clone, Debug)]
+struct Footprints {
+    /// The sorted distinct footprint edges.
+    edges: Vec<usize>,
+    /// Per map, the positions of its edges a and b in `edges`.
+    at: Vec<(usize, usize)>,
+    /// Per row, the prefix sums of its segments (N × edges.len()).
+    prefix: Vec<f64>,
+}
+
+impl Footprints {
+    fn new(n: usize, maps: &[AxisMap]) -> Self {
+        let mut edges: Vec<usize> = maps
+            .iter()
+            .flat_map(|m| [m.footprint.0, m.footprint.1])
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let at = maps
+            .iter()
+            .map(|m| {
+                let find = |e: usize| edges.binary_search(&e).expect("every edge is listed");
+                (find(m.footprint.0), find(m.footprint.1))
+            })
+            .collect();
+        let prefix = vec![0.0; n * edges.len()];
+        Self { edges, at, prefix }
+    }
+
+    /// The footprint energy of each map of `maps` (in order) for this frame's `mono`, into `out`.
+    fn energies(&mut self, mono: &[f32], n: usize, maps: &[AxisMap], out: &mut [f64]) {
+        let edges = &self.edges;
+        let e = edges.len();
+        if e == 0 {
+            out.fill(0.0);
+            return;
+        }
+        self.prefix
+            .par_chunks_mut(e)
+            .zip(mono.par_chunks(n))
+            .for_each(|(prefix, row)| {
+                let mut run = 0.0;
+                prefix[0] = 0.0;
+                for (k, pair) in edges.windows(2).enumerate() {
+                    run += sum_f64(&row[pair[0]..pair[1]]);
+                    prefix[k + 1] = run;
+                }
+            });
+        for ((energy, map), &(ea, eb)) in out.iter_mut().zip(maps).zip(&self.at) {
+            let (a, b) = map.footprint;
+            *energy = (a..b)
+                .map(|i| self.prefix[i * e + eb] - self.prefix[i * e + ea])
+                .sum();
         }
     }
 }
 
-/// The energy gain of one wavelength: footprint energy over the sum of its point samples (1 if empty).
-/// `sat` is the summed-area table of `mono` (see [`summed_area`]).
-pub fn energy_gain(map: &AxisMap, mono: &[f32], n: usize, sat: &[f64]) -> f64 {
+/// The sum of one wavelength's point samples, Σᵢⱼ F₀[i, j] A(i) A(j) (without s²; 0 if it reads nothing).
+pub fn sampled_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
     let Some((first, last)) = map.source_range() else {
-        return 1.0;
+        return 0.0;
     };
-    // Footprint: the source samples inside the window [−½, N − ½] mapped by x ↦ c + s(x − c).
-    let c = (n / 2) as f64;
-    let edge_lo = (c + map.scale * (-0.5 - c)).max(-0.5);
-    let edge_hi = (c + map.scale * ((n - 1) as f64 + 0.5 - c)).min(n as f64 - 0.5);
-    let box_lo = edge_lo.ceil().max(0.0) as usize;
-    let box_hi = (edge_hi.floor().max(0.0) as usize).min(n - 1) + 1;
-    let w = n + 1;
-    let footprint = sat[box_hi * w + box_hi] - sat[box_lo * w + box_hi] - sat[box_hi * w + box_lo]
-        + sat[box_lo * w + box_lo];
-    // Sum of the point samples: Σᵢⱼ F₀[i, j] A(i) A(j), times s² (the weights carry s²).
     let received = &map.received[first..=last];
     let mut sampled = 0.0f64;
     for i in first..=last {
@@ -151,6 +218,12 @@ pub fn energy_gain(map: &AxisMap, mono: &[f32], n: usize, sat: &[f64]) -> f64 {
                 f64::from(a) * f64::from(dot8(&mono[i * n + first..=i * n + last], received));
         }
     }
+    sampled
+}
+
+/// The energy gain of one wavelength: footprint energy over the sum of its point samples times s²
+/// (1 if it samples nothing).
+pub fn energy_gain(map: &AxisMap, sampled: f64, footprint: f64) -> f64 {
     let sampled = sampled * map.scale * map.scale;
     if sampled > 0.0 {
         footprint / sampled
@@ -158,6 +231,10 @@ pub fn energy_gain(map: &AxisMap, mono: &[f32], n: usize, sat: &[f64]) -> f64 {
         1.0
     }
 }
+
+/// Samples past the end of each blended row, so that a 32-wide window starting at any index stays inside
+/// it (the AVX-512 build loads such windows; the lanes past the row are never selected).
+const BLEND_PAD: usize = 32;
 
 /// The scaled chromatic integrator: per-wavelength maps and the XYZ → RGB matrix, made once.
 #[derive(Clone, Debug)]
@@ -168,12 +245,16 @@ pub struct ScaledChromatic {
     pub maps: Vec<AxisMap>,
     /// XYZ → linear RGB.
     pub xyz_to_rgb: [[f32; 3]; 3],
-    /// This frame's per-wavelength XYZ weights including the energy gain.
+    /// This frame's per-wavelength XYZ weights including the energy gain and the normalisation.
     gains: Vec<[f32; 3]>,
-    /// Summed-area table of this frame's mono PSF, (N + 1)².
-    sat: Vec<f64>,
-    /// Per output row a blended source row and a gathered row (2N × N), so rows run in parallel
-    /// without allocating.
+    /// Per wavelength, this frame's sum of point samples Σ F₀ A A.
+    sampled: Vec<f64>,
+    /// Per wavelength, this frame's footprint energy.
+    footprints: Vec<f64>,
+    /// The footprint sums' tables.
+    boxes: Footprints,
+    /// Per output row a blended source row, padded by [`BLEND_PAD`] ((N + 32) × N), so rows run in
+    /// parallel without allocating.
     blend: Vec<f32>,
 }
 
@@ -187,29 +268,52 @@ impl ScaledChromatic {
         let m = xyz_to_rgb.transpose().to_cols_array_2d();
         let xyz_to_rgb = m.map(|row| row.map(|v| v as f32));
         let gains = vec![[0.0; 3]; maps.len()];
+        let boxes = Footprints::new(n, &maps);
         Self {
             n,
+            sampled: vec![0.0; maps.len()],
+            footprints: vec![0.0; maps.len()],
+            boxes,
             maps,
             xyz_to_rgb,
             gains,
-            sat: vec![0.0; (n + 1) * (n + 1)],
-            blend: vec![0.0; 2 * n * n],
+            blend: vec![0.0; (n + BLEND_PAD) * n],
         }
     }
 
-    /// Sums the rescaled `mono` PSF into `rgb` (three N × N planes, overwritten). Rows run in parallel.
+    /// Sums the rescaled `mono` PSF into `rgb` (three N × N planes, overwritten), normalised so that its
+    /// luminance sums to 1 (all zero if `mono` is). Rows run in parallel.
+    ///
+    /// The normalisation is folded into the weights: with the gains, wavelength i adds exactly
+    /// Yᵢ = wᵢ,Y gᵢ sᵢ² Σ F₀ A A of luminance (the Y row of RGB → XYZ undoes M), so the weights are divided
+    /// by Σᵢ Yᵢ before any pixel is touched.
     pub fn integrate(&mut self, mono: &[f32], rgb: &mut [Vec<f32>; 3]) {
         let n = self.n;
-        // Per-wavelength energy gains (parallel over wavelengths; deterministic: each is one sum).
-        summed_area(mono, n, &mut self.sat);
-        let sat = &self.sat;
-        self.gains
+        // Per-wavelength energy gains (the quadratic forms in parallel over wavelengths; deterministic:
+        // each is one fixed sum).
+        self.boxes
+            .energies(mono, n, &self.maps, &mut self.footprints);
+        self.sampled
             .par_iter_mut()
             .zip(&self.maps)
-            .for_each(|(g, map)| {
-                let gain = energy_gain(map, mono, n, sat);
-                *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
-            });
+            .for_each(|(sampled, map)| *sampled = sampled_energy(map, mono, n));
+        let mut luminance = 0.0f64;
+        for (((g, map), &sampled), &footprint) in self
+            .gains
+            .iter_mut()
+            .zip(&self.maps)
+            .zip(&self.sampled)
+            .zip(&self.footprints)
+        {
+            let gain = energy_gain(map, sampled, footprint);
+            *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
+            luminance += f64::from(g[1]) * sampled;
+        }
+        if luminance > 0.0 {
+            for g in &mut self.gains {
+                *g = g.map(|w| (f64::from(w) / luminance) as f32);
+            }
+        }
         let (maps, weights, m) = (&self.maps, &self.gains, &self.xyz_to_rgb);
         let [r_out, g_out, b_out] = rgb;
         // R, G and B rows accumulate X, Y and Z, converted in place at the end of each row.
@@ -217,7 +321,7 @@ impl ScaledChromatic {
             .par_chunks_mut(n)
             .zip(g_out.par_chunks_mut(n))
             .zip(b_out.par_chunks_mut(n))
-            .zip(self.blend.par_chunks_mut(2 * n))
+            .zip(self.blend.par_chunks_mut(n + BLEND_PAD))
             .enumerate()
             .for_each(|(row, (((x, y), z), scratch))| {
                 integrate_row(row, n, mono, maps, weights, m, [x, y, z], scratch);
@@ -226,11 +330,11 @@ impl ScaledChromatic {
 }
 
 /// One output row of [`ScaledChromatic::integrate`]: every wavelength's bilinear sample of `mono`
-/// accumulated as XYZ into `xyz` (three rows of N), then converted to RGB in place. `scratch` (2N) holds
-/// the vertically blended source row and the gathered row. Dispatches to an AVX2 build of the same code
-/// where the CPU has it (the same operations in the same order, so the same bits: Rust never fuses a
-/// multiply and an add on its own).
-#[allow(clippy::too_many_arguments, unsafe_code)]
+/// accumulated as XYZ into `xyz` (three rows of N), then converted to RGB in place. `scratch` (N +
+/// [`BLEND_PAD`]) holds the vertically blended source row. Dispatches to an AVX2 build of the same code where the CPU has it,
+/// whose horizontal pass gathers eight samples at once (the same operations in the same order, so the same
+/// bits: Rust never fuses a multiply and an add on its own).
+#[allow(clippy::too_many_arguments)]
 fn integrate_row(
     row: usize,
     n: usize,
@@ -242,33 +346,68 @@ fn integrate_row(
     scratch: &mut [f32],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked above).
-        unsafe { integrate_row_avx2(row, n, mono, maps, weights, m, xyz, scratch) };
-        return;
+    {
+        if let Some(avx512) = simd::Avx512::detect() {
+            avx512.integrate_row(row, n, mono, maps, weights, m, xyz, scratch);
+            return;
+        }
+        if let Some(avx2) = simd::Avx2::detect() {
+            avx2.integrate_row(row, n, mono, maps, weights, m, xyz, scratch);
+            return;
+        }
     }
-    integrate_row_body(row, n, mono, maps, weights, m, xyz, scratch);
+    integrate_row_body(Portable, row, n, mono, maps, weights, m, xyz, scratch);
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn integrate_row_avx2(
-    row: usize,
-    n: usize,
-    mono: &[f32],
-    maps: &[AxisMap],
-    weights: &[[f32; 3]],
-    m: &[[f32; 3]; 3],
-    xyz: [&mut [f32]; 3],
-    scratch: &mut [f32],
-) {
-    integrate_row_body(row, n, mono, maps, weights, m, xyz, scratch);
+/// The horizontal half of one wavelength's row: for each output k, the blended row's bilinear sample
+/// v = b[j] + f·(b[j + 1] − b[j]) (j = `index[k]`, f = `frac[k]`) added to X, Y, Z with weights `w`.
+pub(crate) trait RowGather: Copy {
+    /// Accumulates; `index`, `frac` and the three rows have one length and every j + 1 < `blend.len()`.
+    fn gather_accumulate(
+        self,
+        blend: &[f32],
+        index: &[u32],
+        frac: &[f32],
+        w: [f32; 3],
+        xyz: [&mut [f32]; 3],
+    );
+}
+
+/// Plain Rust, one sample at a time.
+#[derive(Clone, Copy)]
+pub(crate) struct Portable;
+
+impl RowGather for Portable {
+    #[inline(always)]
+    fn gather_accumulate(
+        self,
+        blend: &[f32],
+        index: &[u32],
+        frac: &[f32],
+        [wx, wy, wz]: [f32; 3],
+        [xs, ys, zs]: [&mut [f32]; 3],
+    ) {
+        for ((((x, y), z), &j), &f) in xs
+            .iter_mut()
+            .zip(ys.iter_mut())
+            .zip(zs.iter_mut())
+            .zip(index)
+            .zip(frac)
+        {
+            let j = j as usize;
+            let (b0, b1) = (blend[j], blend[j + 1]);
+            let v = b0 + f * (b1 - b0);
+            *x += wx * v;
+            *y += wy * v;
+            *z += wz * v;
+        }
+    }
 }
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn integrate_row_body(
+fn integrate_row_body<G: RowGather>(
+    gather: G,
     row: usize,
     n: usize,
     mono: &[f32],
@@ -282,8 +421,8 @@ fn integrate_row_body(
     xs.fill(0.0);
     ys.fill(0.0);
     zs.fill(0.0);
-    let (blend, gathered) = scratch.split_at_mut(n);
-    for (map, &[wx, wy, wz]) in maps.iter().zip(weights) {
+    let blend = &mut scratch[..n + BLEND_PAD];
+    for (map, &w) in maps.iter().zip(weights) {
         if row < map.lo || row >= map.hi {
             continue;
         }
@@ -299,33 +438,248 @@ fn integrate_row_body(
         for ((out, &a), &b) in blend[j_lo..j_hi].iter_mut().zip(top).zip(bottom) {
             *out = a + fy * (b - a);
         }
-        // Horizontal: gather along the blended row, then accumulate X, Y, Z over contiguous runs.
+        // Horizontal: gather along the blended row and accumulate X, Y, Z.
         let (lo, hi) = (map.lo, map.hi);
-        for ((v, &j), &f) in gathered[lo..hi]
-            .iter_mut()
-            .zip(&map.index[lo..hi])
-            .zip(&map.frac[lo..hi])
-        {
-            let j = j as usize;
-            let (b0, b1) = (blend[j], blend[j + 1]);
-            *v = b0 + f * (b1 - b0);
-        }
-        for (((x, y), z), &v) in xs[lo..hi]
-            .iter_mut()
-            .zip(&mut ys[lo..hi])
-            .zip(&mut zs[lo..hi])
-            .zip(&gathered[lo..hi])
-        {
-            *x += wx * v;
-            *y += wy * v;
-            *z += wz * v;
-        }
+        gather.gather_accumulate(
+            blend,
+            &map.index[lo..hi],
+            &map.frac[lo..hi],
+            w,
+            [&mut xs[lo..hi], &mut ys[lo..hi], &mut zs[lo..hi]],
+        );
     }
     for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
         let (x, y, z) = (*r, *g, *b);
         *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;
         *g = m[1][0] * x + m[1][1] * y + m[1][2] * z;
         *b = m[2][0] * x + m[2][1] * y + m[2][2] * z;
+    }
+}
+
+/// The AVX2 build of the row loop: the only unsafe code of the crate but for `main`'s signal set-up.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod simd {
+    use std::arch::x86_64::*;
+
+    use super::{AxisMap, Portable, RowGather, integrate_row_body};
+
+    /// Proof that this CPU has AVX2: only [`Avx2::detect`] makes one.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx2(());
+
+    impl Avx2 {
+        /// `Some` where the CPU has AVX2.
+        #[inline]
+        pub(crate) fn detect() -> Option<Self> {
+            std::arch::is_x86_feature_detected!("avx2").then_some(Self(()))
+        }
+
+        /// [`super::integrate_row`] compiled for AVX2.
+        #[allow(clippy::too_many_arguments)]
+        #[inline]
+        pub(crate) fn integrate_row(
+            self,
+            row: usize,
+            n: usize,
+            mono: &[f32],
+            maps: &[AxisMap],
+            weights: &[[f32; 3]],
+            m: &[[f32; 3]; 3],
+            xyz: [&mut [f32]; 3],
+            scratch: &mut [f32],
+        ) {
+            // SAFETY: an `Avx2` exists only where the CPU has AVX2.
+            unsafe { integrate_row_avx2(self, row, n, mono, maps, weights, m, xyz, scratch) }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_row_avx2(
+        avx2: Avx2,
+        row: usize,
+        n: usize,
+        mono: &[f32],
+        maps: &[AxisMap],
+        weights: &[[f32; 3]],
+        m: &[[f32; 3]; 3],
+        xyz: [&mut [f32]; 3],
+        scratch: &mut [f32],
+    ) {
+        integrate_row_body(avx2, row, n, mono, maps, weights, m, xyz, scratch);
+    }
+
+    /// Proof that this CPU has AVX-512 F: only [`Avx512::detect`] makes one.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx512(());
+
+    impl Avx512 {
+        /// `Some` where the CPU has AVX-512 F.
+        #[inline]
+        pub(crate) fn detect() -> Option<Self> {
+            std::arch::is_x86_feature_detected!("avx512f").then_some(Self(()))
+        }
+
+        /// [`super::integrate_row`] compiled for AVX-512 F.
+        #[allow(clippy::too_many_arguments)]
+        #[inline]
+        pub(crate) fn integrate_row(
+            self,
+            row: usize,
+            n: usize,
+            mono: &[f32],
+            maps: &[AxisMap],
+            weights: &[[f32; 3]],
+            m: &[[f32; 3]; 3],
+            xyz: [&mut [f32]; 3],
+            scratch: &mut [f32],
+        ) {
+            // SAFETY: an `Avx512` exists only where the CPU has AVX-512 F.
+            unsafe { integrate_row_avx512(self, row, n, mono, maps, weights, m, xyz, scratch) }
+        }
+    }
+
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_row_avx512(
+        avx512: Avx512,
+        row: usize,
+        n: usize,
+        mono: &[f32],
+        maps: &[AxisMap],
+        weights: &[[f32; 3]],
+        m: &[[f32; 3]; 3],
+        xyz: [&mut [f32]; 3],
+        scratch: &mut [f32],
+    ) {
+        integrate_row_body(avx512, row, n, mono, maps, weights, m, xyz, scratch);
+    }
+
+    /// Sixteen outputs at a time without a memory gather: the sources of sixteen consecutive outputs lie
+    /// in a window of 32 samples starting at the first one's index (for scales below 31/15 ≈ 2, which
+    /// covers every visible wavelength against any visible reference), so two 16-wide loads and a
+    /// two-source permute pick them. Blocks whose sources spread wider take the portable loop.
+    impl RowGather for Avx512 {
+        #[inline(always)]
+        fn gather_accumulate(
+            self,
+            blend: &[f32],
+            index: &[u32],
+            frac: &[f32],
+            w: [f32; 3],
+            [xs, ys, zs]: [&mut [f32]; 3],
+        ) {
+            let len = index.len();
+            assert!(
+                frac.len() == len && xs.len() == len && ys.len() == len && zs.len() == len,
+                "row lengths differ"
+            );
+            let body = len / 16 * 16;
+            // SAFETY: AVX-512 F is present (`self` exists); index, frac and row loads and stores stay below
+            // `body` ≤ len of each slice; the window loads read blend[base .. base + 32], checked below
+            // against blend.len(); the permute only selects lanes of the loaded windows.
+            unsafe {
+                let (wx, wy, wz) = (
+                    _mm512_set1_ps(w[0]),
+                    _mm512_set1_ps(w[1]),
+                    _mm512_set1_ps(w[2]),
+                );
+                let one = _mm512_set1_epi32(1);
+                for o in (0..body).step_by(16) {
+                    let (base, last) = (index[o] as usize, index[o + 15] as usize);
+                    if last < base || last + 1 - base > 31 || base + 32 > blend.len() {
+                        Portable.gather_accumulate(
+                            blend,
+                            &index[o..o + 16],
+                            &frac[o..o + 16],
+                            w,
+                            [&mut xs[o..o + 16], &mut ys[o..o + 16], &mut zs[o..o + 16]],
+                        );
+                        continue;
+                    }
+                    let low = _mm512_loadu_ps(blend.as_ptr().add(base));
+                    let high = _mm512_loadu_ps(blend.as_ptr().add(base + 16));
+                    let j = _mm512_loadu_si512(index.as_ptr().add(o).cast());
+                    let rel = _mm512_sub_epi32(j, _mm512_set1_epi32(base as i32));
+                    let b0 = _mm512_permutex2var_ps(low, rel, high);
+                    let b1 = _mm512_permutex2var_ps(low, _mm512_add_epi32(rel, one), high);
+                    let f = _mm512_loadu_ps(frac.as_ptr().add(o));
+                    let v = _mm512_add_ps(b0, _mm512_mul_ps(f, _mm512_sub_ps(b1, b0)));
+                    for (row, wc) in [(&mut *xs, wx), (&mut *ys, wy), (&mut *zs, wz)] {
+                        let p = row.as_mut_ptr().add(o);
+                        _mm512_storeu_ps(
+                            p,
+                            _mm512_add_ps(_mm512_loadu_ps(p), _mm512_mul_ps(wc, v)),
+                        );
+                    }
+                }
+            }
+            Portable.gather_accumulate(
+                blend,
+                &index[body..],
+                &frac[body..],
+                w,
+                [&mut xs[body..], &mut ys[body..], &mut zs[body..]],
+            );
+        }
+    }
+
+    impl RowGather for Avx2 {
+        #[inline(always)]
+        fn gather_accumulate(
+            self,
+            blend: &[f32],
+            index: &[u32],
+            frac: &[f32],
+            w: [f32; 3],
+            [xs, ys, zs]: [&mut [f32]; 3],
+        ) {
+            let len = index.len();
+            assert!(
+                frac.len() == len && xs.len() == len && ys.len() == len && zs.len() == len,
+                "row lengths differ"
+            );
+            // Every gathered index j and j + 1 must lie in `blend` (and fit an i32).
+            let top = index.iter().copied().max().unwrap_or(0) as usize;
+            assert!(
+                top + 1 < blend.len() && blend.len() <= i32::MAX as usize,
+                "index {top} outside a blended row of {}",
+                blend.len()
+            );
+            let body = len / 8 * 8;
+            // SAFETY: AVX2 is present (`self` exists); the loads and stores stay below `body` ≤ len of
+            // each slice, and the gathers read blend[j] and blend[j + 1] with j + 1 < blend.len() (checked).
+            unsafe {
+                let (wx, wy, wz) = (
+                    _mm256_set1_ps(w[0]),
+                    _mm256_set1_ps(w[1]),
+                    _mm256_set1_ps(w[2]),
+                );
+                let b = blend.as_ptr();
+                for o in (0..body).step_by(8) {
+                    let j = _mm256_loadu_si256(index.as_ptr().add(o).cast());
+                    let b0 = _mm256_i32gather_ps::<4>(b, j);
+                    let b1 = _mm256_i32gather_ps::<4>(b.add(1), j);
+                    let f = _mm256_loadu_ps(frac.as_ptr().add(o));
+                    let v = _mm256_add_ps(b0, _mm256_mul_ps(f, _mm256_sub_ps(b1, b0)));
+                    for (row, wc) in [(&mut *xs, wx), (&mut *ys, wy), (&mut *zs, wz)] {
+                        let p = row.as_mut_ptr().add(o);
+                        _mm256_storeu_ps(
+                            p,
+                            _mm256_add_ps(_mm256_loadu_ps(p), _mm256_mul_ps(wc, v)),
+                        );
+                    }
+                }
+            }
+            Portable.gather_accumulate(
+                blend,
+                &index[body..],
+                &frac[body..],
+                w,
+                [&mut xs[body..], &mut ys[body..], &mut zs[body..]],
+            );
+        }
     }
 }
 
@@ -390,38 +744,67 @@ pub fn rescale_naive(
 mod tests {
     use super::*;
 
+    /// One row through `integrate_row_body` with the given gather.
+    fn row_with<G: RowGather>(
+        g: G,
+        row: usize,
+        n: usize,
+        mono: &[f32],
+        maps: &[AxisMap],
+    ) -> Vec<u32> {
+        let weights: Vec<[f32; 3]> = (0..maps.len())
+            .map(|i| [0.1 * i as f32, 0.2, 0.05])
+            .collect();
+        let m = [[3.2, -1.5, -0.5], [-0.97, 1.88, 0.04], [0.06, -0.2, 1.06]];
+        let mut out = vec![vec![0f32; n]; 3];
+        let mut scratch = vec![0f32; n + BLEND_PAD];
+        let [a, b, c] = &mut out[..] else {
+            unreachable!()
+        };
+        integrate_row_body(g, row, n, mono, maps, &weights, &m, [a, b, c], &mut scratch);
+        out.concat().iter().map(|v| v.to_bits()).collect()
+    }
+
     #[test]
-    fn the_dispatched_row_has_the_bits_of_the_portable_row() {
+    fn every_simd_row_has_the_bits_of_the_portable_row() {
         let n = 96;
         let mono: Vec<f32> = (0..n * n)
             .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(3))
             .collect();
+        // Visible scales 0.7 … 1.3, and 2.2 … 2.5, whose sources spread past a 32-sample window (the
+        // AVX-512 build's portable fallback).
         let maps: Vec<AxisMap> = (0..16)
-            .map(|i| AxisMap::new(n, 0.7 + 0.04 * i as f64, DVec3::new(0.3, 0.5, 0.2)))
+            .map(|i| 0.7 + 0.04 * i as f64)
+            .chain([2.2, 2.5])
+            .map(|s| AxisMap::new(n, s, DVec3::new(0.3, 0.5, 0.2)))
             .collect();
-        let weights: Vec<[f32; 3]> = (0..16).map(|i| [0.1 * i as f32, 0.2, 0.05]).collect();
-        let m = [[3.2, -1.5, -0.5], [-0.97, 1.88, 0.04], [0.06, -0.2, 1.06]];
+        let mut tried = vec!["portable"];
         for row in [0, 13, 48, 95] {
-            let mut a = vec![vec![0f32; n]; 3];
-            let mut b = vec![vec![0f32; n]; 3];
-            let (mut sa, mut sb) = (vec![0f32; 2 * n], vec![0f32; 2 * n]);
-            let [a0, a1, a2] = &mut a[..] else {
-                unreachable!()
-            };
-            integrate_row(row, n, &mono, &maps, &weights, &m, [a0, a1, a2], &mut sa);
-            let [b0, b1, b2] = &mut b[..] else {
-                unreachable!()
-            };
-            integrate_row_body(row, n, &mono, &maps, &weights, &m, [b0, b1, b2], &mut sb);
-            for c in 0..3 {
-                assert!(
-                    a[c].iter()
-                        .zip(&b[c])
-                        .all(|(x, y)| x.to_bits() == y.to_bits()),
-                    "row {row}, channel {c}"
-                );
+            let portable = row_with(Portable, row, n, &mono, &maps);
+            #[cfg(target_arch = "x86_64")]
+            {
+                if let Some(g) = simd::Avx2::detect() {
+                    assert_eq!(
+                        portable,
+                        row_with(g, row, n, &mono, &maps),
+                        "AVX2, row {row}"
+                    );
+                    tried.push("avx2");
+                }
+                if let Some(g) = simd::Avx512::detect() {
+                    assert_eq!(
+                        portable,
+                        row_with(g, row, n, &mono, &maps),
+                        "AVX-512, row {row}"
+                    );
+                    tried.push("avx512");
+                }
             }
+            assert!(portable.iter().any(|&b| b != 0), "row {row} is empty");
         }
+        tried.sort();
+        tried.dedup();
+        eprintln!("builds compared with the portable row: {tried:?}");
     }
 
     #[test]
@@ -439,9 +822,11 @@ mod tests {
         mono.iter_mut().for_each(|v| *v /= total);
         for s in [0.75, 0.9, 1.1, 1.5] {
             let map = AxisMap::new(n, s, DVec3::new(0.0, 1.0, 0.0));
-            let mut sat = vec![0.0; (n + 1) * (n + 1)];
-            summed_area(&mono, n, &mut sat);
-            let gain = energy_gain(&map, &mono, n, &sat);
+            let gain = energy_gain(
+                &map,
+                sampled_energy(&map, &mono, n),
+                footprint_energy(&map, &mono, n),
+            );
             let mut sum = 0.0f64;
             for row in map.lo..map.hi {
                 for k in map.lo..map.hi {
@@ -458,5 +843,30 @@ mod tests {
                 "s {s}: energy {energy} (gain {gain})"
             );
         }
+    }
+
+    #[test]
+    fn footprint_sums_match_the_direct_sums() {
+        // Lopsided content, so that a wrong row or edge shows; scales on both sides of 1 and repeated ones.
+        let n = 80;
+        let mono: Vec<f32> = (0..n * n)
+            .map(|i| ((i * 2654435761usize) % 9973) as f32 / 9973.0 * (1.0 + (i % n) as f32))
+            .collect();
+        let maps: Vec<AxisMap> = [0.62, 0.75, 0.75, 0.98, 1.0, 1.07, 1.33, 1.9]
+            .iter()
+            .map(|&s| AxisMap::new(n, s, DVec3::ONE))
+            .collect();
+        let mut boxes = Footprints::new(n, &maps);
+        let mut fast = vec![0.0; maps.len()];
+        boxes.energies(&mono, n, &maps, &mut fast);
+        for (map, &fast) in maps.iter().zip(&fast) {
+            let direct = footprint_energy(map, &mono, n);
+            assert!(
+                (fast - direct).abs() <= 1e-12 * direct,
+                "s {}: {fast} against {direct}",
+                map.scale
+            );
+        }
+        assert!(maps[0].footprint.1 - maps[0].footprint.0 < n && maps[7].footprint == (0, n));
     }
 }

@@ -24,10 +24,13 @@ pub fn integrate_spectrum(
     }
     let Psf { mono, rgb, .. } = &mut *psf;
     match optics.chromatic {
+        // Normalised inside (folded into the wavelength weights).
         Chromatic::Scaled => plans.scaled.integrate(mono, rgb),
-        Chromatic::Exact => exact(&optics, &grid, &mut plans, rgb),
+        Chromatic::Exact => {
+            exact(&optics, &grid, &mut plans, rgb);
+            normalise_luminance(rgb, optics.xyz_to_rgb);
+        }
     }
-    normalise_luminance(rgb, optics.xyz_to_rgb);
 }
 
 fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {
