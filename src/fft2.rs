@@ -6,33 +6,52 @@
 
 use std::sync::Arc;
 
+use rayon::prelude::*;
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
 
-/// A forward N × N complex FFT with its plan and buffers.
+/// Rows per parallel task of the row passes, and the side of the transposes' square tiles.
+const TILE: usize = 16;
+
+/// A forward N × N complex FFT with its plan and buffers. Both passes run their rows in parallel and the
+/// transposes in parallel tiles; each row's transform is the same sequence of operations whatever the
+/// thread count, so the output bits do not depend on it.
 pub struct Fft2 {
     /// Side length N.
     pub n: usize,
     fft: Arc<dyn Fft<f32>>,
-    scratch: Vec<Complex32>,
+    /// One scratch buffer per task of [`TILE`] rows.
+    scratch: Vec<Vec<Complex32>>,
     transposed: Vec<Complex32>,
+    /// Per row, a partial sum of the power (for [`Fft2::power_centred`]).
+    row_power: Vec<f64>,
 }
 
 impl Fft2 {
     /// Plans the FFT of side `n` (any size; fastest for 2^a·3^b).
     pub fn new(n: usize) -> Self {
         let fft = FftPlanner::new().plan_fft_forward(n);
-        let scratch = vec![Complex32::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let tasks = n.div_ceil(TILE).max(1);
+        let scratch = vec![vec![Complex32::new(0.0, 0.0); fft.get_inplace_scratch_len()]; tasks];
         Self {
             n,
             fft,
             scratch,
             transposed: vec![Complex32::new(0.0, 0.0); n * n],
+            row_power: vec![0.0; n],
         }
     }
 
-    /// Transforms `data` (N × N, row-major) in place. Allocates nothing.
-    pub fn forward(&mut self, data: &mut [Complex32]) {
+    /// The 1-D transform of every row of `data`, rows in parallel.
+    fn rows(fft: &dyn Fft<f32>, scratch: &mut [Vec<Complex32>], data: &mut [Complex32], n: usize) {
+        data.par_chunks_mut(TILE * n)
+            .zip(scratch.par_iter_mut())
+            .for_each(|(rows, scratch)| fft.process_with_scratch(rows, scratch));
+    }
+
+    /// Rows, transpose, rows: leaves the spectrum transposed in `self.transposed` (element [l, k] is
+    /// F[k, l]). Rows of `data` outside `live` must be zero: they are neither transformed nor read.
+    fn transform_transposed(&mut self, data: &mut [Complex32], live: (usize, usize)) {
         let n = self.n;
         assert_eq!(
             data.len(),
@@ -40,12 +59,105 @@ impl Fft2 {
             "Fft2 of side {n} given {} samples",
             data.len()
         );
-        // Rows, transpose, rows (the columns), transpose back.
-        self.fft.process_with_scratch(data, &mut self.scratch);
-        transpose::transpose(data, &mut self.transposed, n, n);
-        self.fft
-            .process_with_scratch(&mut self.transposed, &mut self.scratch);
-        transpose::transpose(&self.transposed, data, n, n);
+        let live = (live.0.min(n), live.1.min(n).max(live.0.min(n)));
+        Self::rows(
+            self.fft.as_ref(),
+            &mut self.scratch,
+            &mut data[live.0 * n..live.1 * n],
+            n,
+        );
+        // The columns: each task gathers TILE of them into rows of `transposed` and transforms them while
+        // they are in cache.
+        let fft = self.fft.as_ref();
+        let src = &*data;
+        self.transposed
+            .par_chunks_mut(TILE * n)
+            .zip(self.scratch.par_iter_mut())
+            .enumerate()
+            .for_each(|(block, (rows, scratch))| {
+                transpose_block(src, rows, n, block * TILE, live);
+                fft.process_with_scratch(rows, scratch);
+            });
+    }
+
+    /// Transforms `data` (N × N, row-major) in place. Allocates nothing.
+    pub fn forward(&mut self, data: &mut [Complex32]) {
+        self.transform_transposed(data, (0, self.n));
+        transpose_parallel(&self.transposed, data, self.n);
+    }
+
+    /// The power spectrum |F|² of `data` with DC moved to (N/2, N/2), written into `power` (N × N); returns
+    /// its sum (f64, per-row partial sums added in row order). The rows of `data` outside `live` =
+    /// [r0, r1) must be zero (the aperture's bounding box: they are skipped). `data` is destroyed.
+    /// Allocates nothing. The last transpose is fused with the squaring and the shift.
+    pub fn power_centred(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        power: &mut [f32],
+    ) -> f64 {
+        self.transform_transposed(data, live);
+        let n = self.n;
+        let h = n / 2;
+        let t = &self.transposed;
+        // Output row (k + h) mod N, column (l + h) mod N holds |F[k, l]|² = |t[l, k]|²; each task fills
+        // TILE output rows in square tiles.
+        power
+            .par_chunks_mut(TILE * n)
+            .zip(self.row_power.par_chunks_mut(TILE))
+            .enumerate()
+            .for_each(|(block, (rows, sums))| {
+                let r0 = block * TILE;
+                for l0 in (0..n).step_by(TILE) {
+                    let l1 = (l0 + TILE).min(n);
+                    for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
+                        let k = (r0 + dr + n - h) % n;
+                        for l in l0..l1 {
+                            out[(l + h) % n] = t[l * n + k].norm_sqr();
+                        }
+                    }
+                }
+                for (sum, out) in sums.iter_mut().zip(rows.chunks_exact(n)) {
+                    *sum = out.iter().map(|&v| f64::from(v)).sum();
+                }
+            });
+        self.row_power.iter().sum()
+    }
+}
+
+/// `dst` = `src`ᵀ for N × N row-major planes, in parallel blocks of [`TILE`] output rows.
+pub fn transpose_parallel<T: Copy + Default + Send + Sync>(src: &[T], dst: &mut [T], n: usize) {
+    assert!(
+        src.len() == n * n && dst.len() == n * n,
+        "transpose of side {n}"
+    );
+    dst.par_chunks_mut(TILE * n)
+        .enumerate()
+        .for_each(|(block, rows)| transpose_block(src, rows, n, block * TILE, (0, n)));
+}
+
+/// Rows j0 … j0 + rows.len()/N of `src`ᵀ into `rows`, in square tiles of [`TILE`]. Source rows outside
+/// `live` are taken as zero (not read).
+fn transpose_block<T: Copy + Default>(
+    src: &[T],
+    rows: &mut [T],
+    n: usize,
+    j0: usize,
+    live: (usize, usize),
+) {
+    let (r0, r1) = live;
+    for out in rows.chunks_exact_mut(n) {
+        out[..r0].fill(T::default());
+        out[r1..].fill(T::default());
+    }
+    for i0 in (r0..r1).step_by(TILE) {
+        let i1 = (i0 + TILE).min(r1);
+        for (dj, out) in rows.chunks_exact_mut(n).enumerate() {
+            let j = j0 + dj;
+            for (o, i) in out[i0..i1].iter_mut().zip(i0..i1) {
+                *o = src[i * n + j];
+            }
+        }
     }
 }
 
@@ -68,4 +180,76 @@ pub fn naive_dft2(data: &[Complex32], n: usize) -> Vec<rustfft::num_complex::Com
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(n: usize) -> Vec<Complex32> {
+        (0..n * n)
+            .map(|i| Complex32::new((i % 7) as f32 - 2.5, ((i * 31) % 11) as f32 * 0.3))
+            .collect()
+    }
+
+    #[test]
+    fn parallel_transpose_is_the_transpose_for_sides_off_the_tile() {
+        for n in [1, 5, 16, 17, 40] {
+            let src = field(n);
+            let mut dst = vec![Complex32::new(0.0, 0.0); n * n];
+            transpose_parallel(&src, &mut dst, n);
+            for i in 0..n {
+                for j in 0..n {
+                    assert_eq!(dst[j * n + i], src[i * n + j], "n {n}, ({i}, {j})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn centred_power_is_the_shifted_square_of_the_forward_transform() {
+        for n in [8, 18, 33] {
+            let mut spectrum = field(n);
+            Fft2::new(n).forward(&mut spectrum);
+            let mut work = field(n);
+            let mut power = vec![0f32; n * n];
+            let total = Fft2::new(n).power_centred(&mut work, (0, n), &mut power);
+            let h = n / 2;
+            let mut expected = 0.0f64;
+            for k in 0..n {
+                for l in 0..n {
+                    let v = spectrum[k * n + l].norm_sqr();
+                    expected += f64::from(v);
+                    assert_eq!(
+                        power[((k + h) % n) * n + (l + h) % n],
+                        v,
+                        "n {n}, ({k}, {l})"
+                    );
+                }
+            }
+            assert!(
+                (total - expected).abs() <= 1e-9 * expected,
+                "n {n}: {total} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn skipping_zero_rows_changes_no_bit() {
+        for n in [16, 33] {
+            let (r0, r1) = (3, n - 5);
+            let mut field = field(n);
+            for (i, v) in field.iter_mut().enumerate() {
+                if !(r0..r1).contains(&(i / n)) {
+                    *v = Complex32::new(0.0, 0.0);
+                }
+            }
+            let (mut all, mut live) = (vec![0f32; n * n], vec![0f32; n * n]);
+            let mut fft = Fft2::new(n);
+            let t_all = fft.power_centred(&mut field.clone(), (0, n), &mut all);
+            let t_live = fft.power_centred(&mut field, (r0, r1), &mut live);
+            assert_eq!(all, live, "n {n}");
+            assert_eq!(t_all, t_live, "n {n}");
+        }
+    }
 }

@@ -164,20 +164,10 @@ pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Res
     Ok(())
 }
 
-/// |F{field}|² with DC moved to (N/2, N/2), normalised to sum 1, written into `mono`. `work` is destroyed.
-pub fn mono_psf(fft: &mut Fft2, work: &mut [Complex32], mono: &mut [f32]) {
-    let n = fft.n;
-    fft.forward(work);
-    let h = n / 2;
-    let mut total = 0.0f64;
-    for r in 0..n {
-        let dst_row = (r + h) % n;
-        for c in 0..n {
-            let v = work[r * n + c].norm_sqr();
-            mono[dst_row * n + (c + h) % n] = v;
-            total += f64::from(v);
-        }
-    }
+/// |F{field}|² with DC moved to (N/2, N/2), normalised to sum 1, written into `mono`. Rows of `work`
+/// outside `live` = [r0, r1) must be zero. `work` is destroyed.
+pub fn mono_psf(fft: &mut Fft2, work: &mut [Complex32], live: (usize, usize), mono: &mut [f32]) {
+    let total = fft.power_centred(work, live, mono);
     scale_to_unit_sum(mono, total);
 }
 

@@ -10,6 +10,8 @@ use crate::psf::{Psf, PsfPlans, mono_psf};
 pub fn compute_psf(grid: Res<ApertureGrid>, mut plans: ResMut<PsfPlans>, mut psf: ResMut<Psf>) {
     let PsfPlans { fft, work, .. } = &mut *plans;
     work.copy_from_slice(&grid.field);
-    mono_psf(fft, work, &mut psf.mono);
+    // Rows outside the aperture's bounding box are zero (rasterise_aperture writes only inside it).
+    let [r0, r1, ..] = grid.bbox;
+    mono_psf(fft, work, (r0, r1), &mut psf.mono);
     psf.transmitted_mm2 = grid.transmitted_mm2;
 }
