@@ -83,7 +83,8 @@ pub struct ApertureGrid {
     pub defocus_d: f64,
     /// Largest phase step between neighbouring samples inside the pupil this frame, radians.
     pub max_phase_step_rad: f64,
-    /// Rows and columns written this frame: [r0, r1, c0, c1].
+    /// Rows and columns written this frame: [r0, r1, c0, c1]. Outside them `transmission` and `field`
+    /// are zero (the next frame clears only these rows; the PSF transforms only them).
     pub bbox: [usize; 4],
 }
 

@@ -23,6 +23,7 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use crate::spectrum::SpectralSample;
+use crate::sums::{dot32, sum_f64};
 
 /// Where output index k samples the source along one axis for one wavelength.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,39 +103,6 @@ impl AxisMap {
     }
 }
 
-/// A dot product with eight independent accumulators (so it vectorises).
-#[inline]
-pub fn dot8(a: &[f32], b: &[f32]) -> f32 {
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f32 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    let mut acc = [0f32; 8];
-    for (x, y) in ca.zip(cb) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    acc.iter().sum::<f32>() + tail
-}
-
-/// A sum of f32 samples in f64 with eight independent accumulators (so it vectorises; fixed order).
-#[inline]
-fn sum_f64(values: &[f32]) -> f64 {
-    let chunks = values.chunks_exact(8);
-    let tail: f64 = chunks.remainder().iter().map(|&v| f64::from(v)).sum();
-    let mut acc = [0f64; 8];
-    for c in chunks {
-        for l in 0..8 {
-            acc[l] += f64::from(c[l]);
-        }
-    }
-    acc.iter().sum::<f64>() + tail
-}
-
 /// The oracle of the footprint energy: Σ of `mono` over the map's footprint square, one sample at a time.
 pub fn footprint_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
     let (a, b) = map.footprint;
@@ -204,21 +172,72 @@ impl Footprints {
     }
 }
 
-/// The sum of one wavelength's point samples, Σᵢⱼ F₀[i, j] A(i) A(j) (without s²; 0 if it reads nothing).
+/// The sum of one wavelength's point samples, Σᵢⱼ F₀[i, j] A(i) A(j) (without s²; 0 if it reads nothing):
+/// the oracle of [`sampled_energies`], one wavelength at a time.
 pub fn sampled_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
     let Some((first, last)) = map.source_range() else {
         return 0.0;
     };
     let received = &map.received[first..=last];
-    let mut sampled = 0.0f64;
-    for i in first..=last {
-        let a = map.received[i];
-        if a != 0.0 {
-            sampled +=
-                f64::from(a) * f64::from(dot8(&mono[i * n + first..=i * n + last], received));
+    (first..=last)
+        .map(|i| {
+            f64::from(map.received[i])
+                * f64::from(dot32(&mono[i * n + first..=i * n + last], received))
+        })
+        .sum()
+}
+
+/// Row i's terms A(i) Σⱼ F₀[i, j] A(j) of every wavelength's sampled energy, into `terms` (one per map;
+/// 0 where the map does not read row i). Each row of `mono` is read once for all wavelengths.
+#[inline(always)]
+fn sampled_row_terms(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
+    for (term, map) in terms.iter_mut().zip(maps) {
+        *term = match map.source_range() {
+            Some((first, last)) if (first..=last).contains(&i) && map.received[i] != 0.0 => {
+                f64::from(map.received[i])
+                    * f64::from(dot32(&row[first..=last], &map.received[first..=last]))
+            }
+            _ => 0.0,
+        };
+    }
+}
+
+/// Every wavelength's sampled energy Σᵢⱼ F₀[i, j] A(i) A(j): rows in parallel (each row of `mono` read
+/// once for all wavelengths, its terms into `terms`, N × maps), then per wavelength the terms added in
+/// row order, so the bits do not depend on the thread count and equal [`sampled_energy`]'s.
+pub fn sampled_energies(
+    mono: &[f32],
+    n: usize,
+    maps: &[AxisMap],
+    terms: &mut [f64],
+    out: &mut [f64],
+) {
+    let l = maps.len();
+    if l == 0 {
+        return;
+    }
+    terms
+        .par_chunks_mut(l)
+        .zip(mono.par_chunks(n))
+        .enumerate()
+        .for_each(|(i, (terms, row))| row_terms(i, row, maps, terms));
+    for (k, energy) in out.iter_mut().enumerate() {
+        *energy = terms.chunks_exact(l).map(|t| t[k]).sum();
+    }
+}
+
+/// [`sampled_row_terms`] in the widest build this CPU runs (the same bits in every build).
+fn row_terms(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if let Some(avx512) = simd::Avx512::detect() {
+            return avx512.sampled_row_terms(i, row, maps, terms);
+        }
+        if let Some(avx2) = simd::Avx2::detect() {
+            return avx2.sampled_row_terms(i, row, maps, terms);
         }
     }
-    sampled
+    sampled_row_terms(i, row, maps, terms)
 }
 
 /// The energy gain of one wavelength: footprint energy over the sum of its point samples times s²
@@ -251,6 +270,8 @@ pub struct ScaledChromatic {
     sampled: Vec<f64>,
     /// Per wavelength, this frame's footprint energy.
     footprints: Vec<f64>,
+    /// Per row and wavelength, the terms of the sampled energies (N × wavelengths).
+    terms: Vec<f64>,
     /// The footprint sums' tables.
     boxes: Footprints,
     /// Per output row a blended source row, padded by [`BLEND_PAD`] ((N + 32) × N), so rows run in
@@ -273,6 +294,7 @@ impl ScaledChromatic {
             n,
             sampled: vec![0.0; maps.len()],
             footprints: vec![0.0; maps.len()],
+            terms: vec![0.0; n * maps.len()],
             boxes,
             maps,
             xyz_to_rgb,
@@ -293,10 +315,7 @@ impl ScaledChromatic {
         // each is one fixed sum).
         self.boxes
             .energies(mono, n, &self.maps, &mut self.footprints);
-        self.sampled
-            .par_iter_mut()
-            .zip(&self.maps)
-            .for_each(|(sampled, map)| *sampled = sampled_energy(map, mono, n));
+        sampled_energies(mono, n, &self.maps, &mut self.terms, &mut self.sampled);
         let mut luminance = 0.0f64;
         for (((g, map), &sampled), &footprint) in self
             .gains
@@ -475,6 +494,23 @@ mod simd {
             std::arch::is_x86_feature_detected!("avx2").then_some(Self(()))
         }
 
+        /// [`super::sampled_row_terms`] compiled for AVX2.
+        #[inline]
+        pub(crate) fn sampled_row_terms(
+            self,
+            i: usize,
+            row: &[f32],
+            maps: &[AxisMap],
+            terms: &mut [f64],
+        ) {
+            #[target_feature(enable = "avx2")]
+            fn build(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
+                super::sampled_row_terms(i, row, maps, terms)
+            }
+            // SAFETY: an `Avx2` exists only where the CPU has AVX2.
+            unsafe { build(i, row, maps, terms) }
+        }
+
         /// [`super::integrate_row`] compiled for AVX2.
         #[allow(clippy::too_many_arguments)]
         #[inline]
@@ -519,6 +555,23 @@ mod simd {
         #[inline]
         pub(crate) fn detect() -> Option<Self> {
             std::arch::is_x86_feature_detected!("avx512f").then_some(Self(()))
+        }
+
+        /// [`super::sampled_row_terms`] compiled for AVX-512 F.
+        #[inline]
+        pub(crate) fn sampled_row_terms(
+            self,
+            i: usize,
+            row: &[f32],
+            maps: &[AxisMap],
+            terms: &mut [f64],
+        ) {
+            #[target_feature(enable = "avx512f")]
+            fn build(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
+                super::sampled_row_terms(i, row, maps, terms)
+            }
+            // SAFETY: an `Avx512` exists only where the CPU has AVX-512 F.
+            unsafe { build(i, row, maps, terms) }
         }
 
         /// [`super::integrate_row`] compiled for AVX-512 F.
@@ -868,5 +921,37 @@ mod tests {
             );
         }
         assert!(maps[0].footprint.1 - maps[0].footprint.0 < n && maps[7].footprint == (0, n));
+    }
+
+    #[test]
+    fn sampled_energies_have_the_bits_of_the_one_at_a_time_oracle() {
+        let n = 72;
+        let mono: Vec<f32> = (0..n * n)
+            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(2))
+            .collect();
+        let maps: Vec<AxisMap> = [0.66, 0.8, 0.93, 1.0, 1.12, 1.41]
+            .iter()
+            .map(|&s| AxisMap::new(n, s, DVec3::ONE))
+            .collect();
+        let mut terms = vec![0.0; n * maps.len()];
+        let mut fast = vec![0.0; maps.len()];
+        sampled_energies(&mono, n, &maps, &mut terms, &mut fast);
+        for (map, &fast) in maps.iter().zip(&fast) {
+            assert_eq!(
+                fast.to_bits(),
+                sampled_energy(map, &mono, n).to_bits(),
+                "s {}",
+                map.scale
+            );
+        }
+        // Each build's row terms against the portable build's.
+        for i in [0, 5, 36, 71] {
+            let row = &mono[i * n..(i + 1) * n];
+            let mut portable = vec![0.0; maps.len()];
+            sampled_row_terms(i, row, &maps, &mut portable);
+            let mut dispatched = vec![0.0; maps.len()];
+            row_terms(i, row, &maps, &mut dispatched);
+            assert_eq!(portable, dispatched, "row {i}");
+        }
     }
 }

@@ -50,7 +50,7 @@ impl Fft2 {
     }
 
     /// Rows, transpose, rows: leaves the spectrum transposed in `self.transposed` (element [l, k] is
-    /// F[k, l]). Rows of `data` outside `live` must be zero: they are neither transformed nor read.
+    /// F[k, l]). Rows of `data` outside `live` are taken as zero: they are neither transformed nor read.
     fn transform_transposed(&mut self, data: &mut [Complex32], live: (usize, usize)) {
         let n = self.n;
         assert_eq!(
@@ -88,7 +88,8 @@ impl Fft2 {
 
     /// The power spectrum |F|² of `data` with DC moved to (N/2, N/2), written into `power` (N × N); returns
     /// its sum (f64, per-row partial sums added in row order). The rows of `data` outside `live` =
-    /// [r0, r1) must be zero (the aperture's bounding box: they are skipped). `data` is destroyed.
+    /// [r0, r1) are taken as zero, whatever they hold (the aperture's bounding box: they are skipped).
+    /// `data` is destroyed.
     /// Allocates nothing. The last transpose is fused with the squaring and the shift.
     pub fn power_centred(
         &mut self,
@@ -101,24 +102,28 @@ impl Fft2 {
         let h = n / 2;
         let t = &self.transposed;
         // Output row (k + h) mod N, column (l + h) mod N holds |F[k, l]|² = |t[l, k]|²; each task fills
-        // TILE output rows in square tiles.
+        // TILE output rows in square tiles. Columns c < h take l = c + N − h and columns c ≥ h take
+        // l = c − h: two contiguous runs, no modulo per sample.
         power
             .par_chunks_mut(TILE * n)
             .zip(self.row_power.par_chunks_mut(TILE))
             .enumerate()
             .for_each(|(block, (rows, sums))| {
                 let r0 = block * TILE;
-                for l0 in (0..n).step_by(TILE) {
-                    let l1 = (l0 + TILE).min(n);
-                    for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
-                        let k = (r0 + dr + n - h) % n;
-                        for l in l0..l1 {
-                            out[(l + h) % n] = t[l * n + k].norm_sqr();
+                for (start, end, l_start) in [(0, h, n - h), (h, n, 0)] {
+                    for c0 in (start..end).step_by(TILE) {
+                        let c1 = (c0 + TILE).min(end);
+                        for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
+                            let k = (r0 + dr + n - h) % n;
+                            let l0 = l_start + (c0 - start);
+                            for (o, l) in out[c0..c1].iter_mut().zip(l0..) {
+                                *o = t[l * n + k].norm_sqr();
+                            }
                         }
                     }
                 }
                 for (sum, out) in sums.iter_mut().zip(rows.chunks_exact(n)) {
-                    *sum = out.iter().map(|&v| f64::from(v)).sum();
+                    *sum = crate::sums::sum_f64(out);
                 }
             });
         self.row_power.iter().sum()

@@ -56,6 +56,7 @@ pub mod sequence;
 pub mod spectrum;
 pub mod stage_timing;
 pub mod state;
+pub mod sums;
 #[path = "../systems/mod.rs"]
 pub mod systems;
 pub mod tonemap;

@@ -165,7 +165,7 @@ pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Res
 }
 
 /// |F{field}|² with DC moved to (N/2, N/2), normalised to sum 1, written into `mono`. Rows of `work`
-/// outside `live` = [r0, r1) must be zero. `work` is destroyed.
+/// outside `live` = [r0, r1) are taken as zero (never read). `work` is destroyed.
 pub fn mono_psf(fft: &mut Fft2, work: &mut [Complex32], live: (usize, usize), mono: &mut [f32]) {
     let total = fft.power_centred(work, live, mono);
     scale_to_unit_sum(mono, total);

@@ -9,9 +9,11 @@ use crate::psf::{Psf, PsfPlans, mono_psf};
 /// The monochromatic PSF of this frame's aperture.
 pub fn compute_psf(grid: Res<ApertureGrid>, mut plans: ResMut<PsfPlans>, mut psf: ResMut<Psf>) {
     let PsfPlans { fft, work, .. } = &mut *plans;
-    work.copy_from_slice(&grid.field);
-    // Rows outside the aperture's bounding box are zero (rasterise_aperture writes only inside it).
+    // Rows outside the aperture's bounding box are zero (rasterise_aperture writes only inside it), so
+    // only the box's rows are copied and transformed.
     let [r0, r1, ..] = grid.bbox;
+    let n = grid.geometry.n;
+    work[r0 * n..r1 * n].copy_from_slice(&grid.field[r0 * n..r1 * n]);
     mono_psf(fft, work, (r0, r1), &mut psf.mono);
     psf.transmitted_mm2 = grid.transmitted_mm2;
 }

@@ -40,6 +40,7 @@ pub fn rasterise_aperture(
 ) {
     let diameter_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
     let radius_mm = 0.5 * diameter_mm;
+    let grid_bbox_before = grid.bbox;
     let ApertureGrid {
         geometry: g,
         transmission: t,
@@ -49,8 +50,10 @@ pub fn rasterise_aperture(
     } = &mut *grid;
     let g = *g;
     let (n, dx) = (g.n, g.spacing_mm());
-    t.fill(0.0);
-    field.fill(Default::default());
+    // Only the last frame's box holds non-zero samples: clear its rows.
+    let [p0, p1, ..] = grid_bbox_before;
+    t[p0 * n..p1 * n].fill(0.0);
+    field[p0 * n..p1 * n].fill(Default::default());
     let replace = optics.user_image.is_some() && optics.image_mode == ImageMode::Replace;
     let bbox = if replace {
         [0, n, 0, n]
