@@ -4,7 +4,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::config::GlareConfig;
-use crate::convolve::{Convolver, kernel_radius, overlap_weights};
+use crate::convolve::{Convolver, KernelResampler, kernel_radius};
 use crate::render::HdrImage;
 
 /// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
@@ -43,10 +43,8 @@ pub struct Composite {
     pub convolver: Convolver,
     /// Kernel planes (2r + 1)².
     pub kernels: [Vec<f32>; 3],
-    /// PSF → kernel overlap weights along one axis (see `convolve::overlap_weights`).
-    pub weights: Vec<(usize, Vec<f32>)>,
-    /// Resampling scratch, N × (2r + 1).
-    pub scratch: Vec<f32>,
+    /// The PSF → kernel resampling tables and scratch (see `convolve::KernelResampler`).
+    pub resampler: KernelResampler,
     /// The convolved part of the source, per channel, (W + 2m) × (H + 2m).
     pub bright: [Vec<f32>; 3],
     /// The convolution result, per channel.
@@ -90,8 +88,7 @@ impl Composite {
             glare: glare.clone(),
             convolver: Convolver::new(fw, fh, k),
             kernels: plane(k * k),
-            weights: overlap_weights(n, q, r),
-            scratch: vec![0f32; n * k],
+            resampler: KernelResampler::new(n, q, r),
             bright: plane(fw * fh),
             convolved: plane(fw * fh),
             output: HdrImage::new(width, height),

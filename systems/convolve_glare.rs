@@ -10,7 +10,6 @@
 use bevy_ecs::prelude::*;
 
 use crate::composite::{Composite, SourceFrame};
-use crate::convolve::resample_psf_into;
 use crate::psf::Psf;
 use crate::scene::luminance;
 
@@ -19,8 +18,7 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
     let Composite {
         size: (w, h),
         margin,
-        weights,
-        scratch,
+        resampler,
         r,
         glare,
         convolver,
@@ -33,11 +31,14 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
     } = &mut *composite;
     let (w, h, m, r) = (*w, *h, *margin, *r);
     let k = 2 * r + 1;
-    let n = psf.n;
     // The kernel: the PSF on the image's grid, each channel summing to 1.
     *closed = psf.transmitted_mm2 <= 0.0;
-    for (c, kernel) in kernels.iter_mut().enumerate() {
-        resample_psf_into(&psf.rgb[c], n, weights, k, scratch, kernel);
+    {
+        let [k0, k1, k2] = kernels;
+        let [p0, p1, p2] = &psf.rgb;
+        resampler.resample([p0, p1, p2], [k0, k1, k2]);
+    }
+    for kernel in kernels.iter_mut() {
         let sum: f64 = kernel.iter().map(|&v| f64::from(v)).sum();
         let inv = if sum > 0.0 { (1.0 / sum) as f32 } else { 0.0 };
         kernel.iter_mut().for_each(|v| *v *= inv);
