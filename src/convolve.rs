@@ -377,15 +377,12 @@ impl FftConvolver {
     }
 }
 
-/// One worker's buffers for [`TiledConvolver`]: a tile's row spectra (M × (M/2 + 1)), their transpose,
-/// a real row and the FFT scratch.
+/// One worker's buffers for [`TiledConvolver`]: a pair of tiles packed as one complex M × M plane, its
+/// transpose, and the FFT scratch.
 struct TileScratch {
-    spec: Vec<Complex32>,
+    rows: Vec<Complex32>,
     trans: Vec<Complex32>,
-    real: Vec<f32>,
-    scratch_r2c: Vec<Complex32>,
-    scratch_c2r: Vec<Complex32>,
-    scratch_col: Vec<Complex32>,
+    scratch: Vec<Complex32>,
 }
 
 /// Overlap-save FFT convolution in M × M tiles, for kernels much smaller than the image (the usual case:
@@ -394,9 +391,15 @@ struct TileScratch {
 /// Each tile yields B = M − k + 1 output pixels per side: the input patch starting r = k/2 pixels before
 /// the block (zero outside the image) is transformed, multiplied by the kernel's M × M spectrum and
 /// transformed back; outputs (i, j) with i, j ≥ 2r are free of circular wrap-around (the linear result at
-/// block pixel (i − 2r, j − 2r)). A tile's buffers fit in cache, and channels × rows of tiles run in
-/// parallel, one preallocated scratch set each, so nothing is allocated per frame and every output pixel
-/// comes from one fixed sequence of operations whatever the thread count.
+/// block pixel (i − 2r, j − 2r)).
+///
+/// Two tiles of one channel, one above the other, travel as one complex plane z = a + i·b: the kernel is
+/// real, so IFFT(FFT(z)·K) = a ⊛ k + i·(b ⊛ k) and the pair costs one complex transform each way, with no
+/// real-to-complex packing step (which, measured, cost as much as a fifth of the real transforms). Rows
+/// that are zero in both tiles are not transformed, and only the rows that hold output are transformed
+/// back. A pair's buffers fit in cache, and channels × pairs of tile rows run in parallel, one
+/// preallocated scratch set each, so nothing is allocated per frame and every output pixel comes from one
+/// fixed sequence of operations whatever the thread count.
 pub struct TiledConvolver {
     /// Image width.
     pub w: usize,
@@ -408,11 +411,12 @@ pub struct TiledConvolver {
     pub m: usize,
     /// Output block side B = M − k + 1.
     pub block: usize,
-    plans: Plans2d,
-    /// Per channel: the kernel's spectrum, transposed ((M/2 + 1) × M).
+    fwd: Arc<dyn Fft<f32>>,
+    inv: Arc<dyn Fft<f32>>,
+    /// Per channel: the kernel's spectrum, transposed (M × M).
     kernel_spectra: Vec<Vec<Complex32>>,
-    /// One scratch set per channel and row of tiles (channel-major).
-    rows: Vec<TileScratch>,
+    /// One scratch set per channel and pair of tile rows (channel-major).
+    units: Vec<TileScratch>,
 }
 
 impl TiledConvolver {
@@ -423,41 +427,49 @@ impl TiledConvolver {
             "tile side {m} must be at least the odd kernel side {k}"
         );
         let block = m - k + 1;
-        let plans = Plans2d::new(m, m);
-        let half = m / 2 + 1;
+        let mut planner = FftPlanner::<f32>::new();
+        let (fwd, inv) = (planner.plan_fft_forward(m), planner.plan_fft_inverse(m));
         let zero = Complex32::new(0.0, 0.0);
+        let len = fwd
+            .get_inplace_scratch_len()
+            .max(inv.get_inplace_scratch_len());
         let scratch = || TileScratch {
-            spec: vec![zero; m * half],
-            trans: vec![zero; m * half],
-            real: vec![0.0; m],
-            scratch_r2c: plans.r2c.make_scratch_vec(),
-            scratch_c2r: plans.c2r.make_scratch_vec(),
-            scratch_col: plans.column_scratch(),
+            rows: vec![zero; m * m],
+            trans: vec![zero; m * m],
+            scratch: vec![zero; len],
         };
-        let tile_rows = h.div_ceil(block).max(1);
-        let rows = (0..tile_rows * channels).map(|_| scratch()).collect();
+        let pairs = Self::pairs(h, block);
+        let units = (0..pairs * channels).map(|_| scratch()).collect();
         Self {
             w,
             h,
             k,
             m,
             block,
-            plans,
-            kernel_spectra: vec![vec![zero; m * half]; channels],
-            rows,
+            fwd,
+            inv,
+            kernel_spectra: vec![vec![zero; m * m]; channels],
+            units,
         }
     }
 
-    /// Relative cost (FFT butterflies per channel) of tiles of side `m` for this frame and kernel.
-    pub fn cost(w: usize, h: usize, k: usize, m: usize) -> f64 {
-        let block = (m + 1).saturating_sub(k).max(1);
-        let tiles = (w.div_ceil(block) * h.div_ceil(block)) as f64;
-        let per_fft = (m * m) as f64 * ((m * m) as f64).log2();
-        (2.0 * tiles + 1.0) * per_fft
+    /// Pairs of tile rows for height `h` and block `block`.
+    fn pairs(h: usize, block: usize) -> usize {
+        h.div_ceil(block).div_ceil(2).max(1)
     }
 
-    /// The forward 2-D transform of the M × M patch of `src` (sw × sh, zero outside) whose corner is at
-    /// (x0, y0), into `s.trans` (transposed). `None` outside the plane reads as zero.
+    /// Relative cost (FFT butterflies per channel, in real M × M transforms of M² log₂ M² each) of tiles of
+    /// side `m` for this frame and kernel: each pair of tiles is one complex M × M transform (two real
+    /// ones) each way, an unpaired last row costing a pair, plus the kernel's.
+    pub fn cost(w: usize, h: usize, k: usize, m: usize) -> f64 {
+        let block = (m + 1).saturating_sub(k).max(1);
+        let pairs = (w.div_ceil(block) * Self::pairs(h, block)) as f64;
+        let per_fft = (m * m) as f64 * ((m * m) as f64).log2();
+        (4.0 * pairs + 2.0) * per_fft
+    }
+
+    /// The forward 2-D transform of the M × M patches of `src` (sw × sh, zero outside) with corners
+    /// (x0, ya) (real part) and (x0, yb) (imaginary part, if any), into `s.trans` (transposed).
     #[allow(clippy::too_many_arguments)]
     fn forward(
         &self,
@@ -466,37 +478,47 @@ impl TiledConvolver {
         sw: usize,
         sh: usize,
         x0: isize,
-        y0: isize,
+        ya: isize,
+        yb: Option<isize>,
     ) {
-        let (m, half) = (self.m, self.m / 2 + 1);
+        let m = self.m;
         let zero = Complex32::new(0.0, 0.0);
         // The patch's columns that lie inside the plane.
         let xa = x0.max(0) as usize;
         let xb = ((x0 + m as isize).min(sw as isize)).max(xa as isize) as usize;
-        for i in 0..m {
-            let y = y0 + i as isize;
-            let row = &mut s.spec[i * half..(i + 1) * half];
-            if y < 0 || y >= sh as isize || xa >= xb {
-                row.fill(zero);
+        let at = (xa as isize - x0) as usize;
+        let inside = |y: isize| (y >= 0 && y < sh as isize && xa < xb).then_some(y as usize);
+        for (i, row) in s.rows.chunks_exact_mut(m).enumerate() {
+            let a = inside(ya + i as isize);
+            let b = yb.and_then(|yb| inside(yb + i as isize));
+            row.fill(zero);
+            if a.is_none() && b.is_none() {
                 continue;
             }
-            let y = y as usize;
-            s.real.fill(0.0);
-            let at = (xa as isize - x0) as usize;
-            s.real[at..at + (xb - xa)].copy_from_slice(&src[y * sw + xa..y * sw + xb]);
-            self.plans
-                .r2c
-                .process_with_scratch(&mut s.real, row, &mut s.scratch_r2c)
-                .expect("sizes fixed at planning");
+            if let Some(y) = a {
+                for (z, &v) in row[at..at + (xb - xa)]
+                    .iter_mut()
+                    .zip(&src[y * sw + xa..y * sw + xb])
+                {
+                    z.re = v;
+                }
+            }
+            if let Some(y) = b {
+                for (z, &v) in row[at..at + (xb - xa)]
+                    .iter_mut()
+                    .zip(&src[y * sw + xa..y * sw + xb])
+                {
+                    z.im = v;
+                }
+            }
+            self.fwd.process_with_scratch(row, &mut s.scratch);
         }
-        transpose::transpose(&s.spec, &mut s.trans, half, m);
-        self.plans
-            .col_fwd
-            .process_with_scratch(&mut s.trans, &mut s.scratch_col);
+        transpose::transpose(&s.rows, &mut s.trans, m, m);
+        self.fwd.process_with_scratch(&mut s.trans, &mut s.scratch);
     }
 
     /// Convolves plane c of `images` with kernel c of `kernels` (side `k`, centred), writing w × h results
-    /// into `out`. Channels × rows of tiles in parallel; allocates nothing.
+    /// into `out`. Channels × pairs of tile rows in parallel; allocates nothing.
     pub fn convolve(
         &mut self,
         images: [&[f32]; 3],
@@ -510,23 +532,23 @@ impl TiledConvolver {
             self.k
         );
         let (w, h, m, block) = (self.w, self.h, self.m, self.block);
-        let half = m / 2 + 1;
         let r = k / 2;
-        // The kernels' spectra, each from the first tile row's scratch (channels in turn: they are small).
+        // The kernels' spectra, each from the first unit's scratch (channels in turn: they are small).
         let mut spectra = std::mem::take(&mut self.kernel_spectra);
-        let mut rows = std::mem::take(&mut self.rows);
+        let mut units = std::mem::take(&mut self.units);
         for (spectrum, kernel) in spectra.iter_mut().zip(kernels) {
-            let s = &mut rows[0];
-            self.forward(s, kernel, k, k, 0, 0);
+            let s = &mut units[0];
+            self.forward(s, kernel, k, k, 0, 0, None);
             spectrum.copy_from_slice(&s.trans);
         }
         let norm = 1.0 / (m * m) as f32;
         let this = &*self;
         let spectra_ref = &spectra;
-        let tile_rows = h.div_ceil(block).max(1);
-        let chunk = block * w;
-        // Channels × rows of tiles in parallel (12 units for 1080p in tiles of 320: both threads busy).
-        rows.par_chunks_mut(tile_rows)
+        let pairs = Self::pairs(h, block);
+        let chunk = 2 * block * w;
+        // Channels × pairs of tile rows in parallel (6 units for 1080p in tiles of 320).
+        units
+            .par_chunks_mut(pairs)
             .zip(out.into_par_iter())
             .enumerate()
             .for_each(|(c, (scratches, out))| {
@@ -534,9 +556,11 @@ impl TiledConvolver {
                     .par_iter_mut()
                     .zip(out.par_chunks_mut(chunk))
                     .enumerate()
-                    .for_each(|(ty, (s, out))| {
-                        let oy = ty * block;
-                        let rows_here = block.min(h - oy);
+                    .for_each(|(p, (s, out))| {
+                        let oy = 2 * p * block;
+                        let rows_a = block.min(h - oy);
+                        let rows_b = block.min(h.saturating_sub(oy + block));
+                        let yb = (rows_b > 0).then_some((oy + block) as isize - r as isize);
                         for ox in (0..w).step_by(block) {
                             let cols_here = block.min(w - ox);
                             this.forward(
@@ -546,33 +570,35 @@ impl TiledConvolver {
                                 h,
                                 ox as isize - r as isize,
                                 oy as isize - r as isize,
+                                yb,
                             );
                             for (v, kk) in s.trans.iter_mut().zip(&spectra_ref[c]) {
                                 *v *= kk;
                             }
-                            this.plans
-                                .col_inv
-                                .process_with_scratch(&mut s.trans, &mut s.scratch_col);
-                            transpose::transpose(&s.trans, &mut s.spec, m, half);
-                            for i in 0..rows_here {
-                                let row = &mut s.spec[(i + 2 * r) * half..(i + 2 * r + 1) * half];
-                                inverse_row(
-                                    this.plans.c2r.as_ref(),
-                                    row,
-                                    &mut s.real,
-                                    &mut s.scratch_c2r,
-                                );
-                                let dst = &mut out[i * w + ox..i * w + ox + cols_here];
-                                for (o, v) in dst.iter_mut().zip(&s.real[2 * r..2 * r + cols_here])
-                                {
-                                    *o = v * norm;
+                            this.inv.process_with_scratch(&mut s.trans, &mut s.scratch);
+                            transpose::transpose(&s.trans, &mut s.rows, m, m);
+                            for i in 0..rows_a.max(rows_b) {
+                                let row = &mut s.rows[(i + 2 * r) * m..(i + 2 * r + 1) * m];
+                                this.inv.process_with_scratch(row, &mut s.scratch);
+                                let row = &row[2 * r..2 * r + cols_here];
+                                if i < rows_a {
+                                    let dst = &mut out[i * w + ox..i * w + ox + cols_here];
+                                    for (o, v) in dst.iter_mut().zip(row) {
+                                        *o = v.re * norm;
+                                    }
+                                }
+                                if i < rows_b {
+                                    let at = (block + i) * w + ox;
+                                    for (o, v) in out[at..at + cols_here].iter_mut().zip(row) {
+                                        *o = v.im * norm;
+                                    }
                                 }
                             }
                         }
                     });
             });
         self.kernel_spectra = spectra;
-        self.rows = rows;
+        self.units = units;
     }
 }
 

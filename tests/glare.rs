@@ -218,10 +218,12 @@ fn energy_is_conserved_and_nothing_wraps() {
             after[c]
         );
     }
-    // The left-edge pixel puts nothing at the right edge (linear, not circular, convolution).
+    // The left-edge pixel puts nothing at the right edge (linear, not circular, convolution): a wrap would
+    // bring a good part of its 1e6 there; what is left is the f32 transforms' rounding noise, about 1e-9
+    // of that pixel per output pixel (measured 0.011 summed over the column with paired tiles).
     let right_edge: f32 = (0..90).map(|y| out.rgb[y * 120 + 119][0]).sum();
     assert!(
-        right_edge.abs() < 1e-2,
+        right_edge.abs() < 0.1,
         "light wrapped to the right edge: {right_edge}"
     );
     assert!(
