@@ -17,6 +17,7 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use rayon::prelude::*;
 use rustfft::num_complex::Complex32;
 
 /// The size of the aperture grid: N samples per side over L mm.
@@ -299,13 +300,16 @@ pub fn write_field(
         *x = z;
         *y = z;
     }
-    for r in bbox[0]..bbox[1] {
-        let row_phase = ey[r];
-        let (t_row, out_row) = (&t[r * n..(r + 1) * n], &mut out[r * n..(r + 1) * n]);
-        for c in bbox[2]..bbox[3] {
-            out_row[c] = ex[c] * row_phase * t_row[c];
-        }
-    }
+    let ex = &*ex;
+    out[bbox[0] * n..bbox[1] * n]
+        .par_chunks_mut(n)
+        .zip(t[bbox[0] * n..bbox[1] * n].par_chunks(n))
+        .zip(&ey[bbox[0]..bbox[1]])
+        .for_each(|((out_row, t_row), &row_phase)| {
+            for c in bbox[2]..bbox[3] {
+                out_row[c] = ex[c] * row_phase * t_row[c];
+            }
+        });
 }
 
 /// The largest phase step between neighbouring samples inside a pupil of radius `radius_mm` for φ = a r²:

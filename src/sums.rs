@@ -16,6 +16,24 @@ pub fn sum_f64(values: &[f32]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
+/// Σ of squares of f32 samples in f64, eight lanes.
+#[inline(always)]
+pub fn sum_squares_f64(values: &[f32]) -> f64 {
+    let chunks = values.chunks_exact(8);
+    let tail: f64 = chunks
+        .remainder()
+        .iter()
+        .map(|&v| f64::from(v) * f64::from(v))
+        .sum();
+    let mut acc = [0f64; 8];
+    for c in chunks {
+        for l in 0..8 {
+            acc[l] += f64::from(c[l]) * f64::from(c[l]);
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 /// Σ aᵢ bᵢ over the shorter length, in f32 with 32 lanes (each lane a product then a sum, never fused).
 #[inline(always)]
 pub fn dot32(a: &[f32], b: &[f32]) -> f32 {
@@ -51,6 +69,11 @@ mod tests {
             let s: f64 = a.iter().map(|&v| f64::from(v)).sum();
             assert!(
                 (sum_f64(&a) - s).abs() <= 1e-12 * s.abs().max(1.0),
+                "len {len}"
+            );
+            let q: f64 = a.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
+            assert!(
+                (sum_squares_f64(&a) - q).abs() <= 1e-12 * q.max(1.0),
                 "len {len}"
             );
             let d: f64 = a

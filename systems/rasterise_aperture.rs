@@ -10,6 +10,7 @@
 //! step between neighbouring samples exceeds π/2 a warning names the grid size that would sample it.
 
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 use crate::aperture::{
     ApertureGrid, coverage, grid_needed, lash_polyline, lid_coverage, max_phase_step,
@@ -22,6 +23,7 @@ use crate::config::ImageMode;
 use crate::params::EyeGeometry;
 use crate::psf::{Optics, PsfPlans};
 use crate::resources::Warnings;
+use crate::sums::sum_squares_f64;
 
 /// Rasterises this frame's aperture and field.
 #[allow(clippy::too_many_arguments)]
@@ -72,21 +74,27 @@ pub fn rasterise_aperture(
             .iter()
             .find(|l| l.side == LidSide::Lower)
             .map(|l| l.edge_mm);
-        for r in bbox[0]..bbox[1] {
-            let y = g.position_mm(r, 0).y;
-            let lid = upper.map_or(1.0, |e| 1.0 - lid_coverage(y, e, true, dx))
-                * lower.map_or(1.0, |e| 1.0 - lid_coverage(y, e, false, dx));
-            if lid <= 0.0 {
-                continue;
-            }
-            for c in bbox[2]..bbox[3] {
-                let p = g.position_mm(r, c);
-                let disc = coverage((radius_mm - p.length()) / dx);
-                if disc > 0.0 {
-                    t[r * n + c] = (disc * lid) as f32 * static_map[r * n + c];
+        // Rows of the box in parallel (each sample is written once, so the bits do not depend on it).
+        t[bbox[0] * n..bbox[1] * n]
+            .par_chunks_mut(n)
+            .zip(static_map[bbox[0] * n..bbox[1] * n].par_chunks(n))
+            .enumerate()
+            .for_each(|(i, (t_row, static_row))| {
+                let r = bbox[0] + i;
+                let y = g.position_mm(r, 0).y;
+                let lid = upper.map_or(1.0, |e| 1.0 - lid_coverage(y, e, true, dx))
+                    * lower.map_or(1.0, |e| 1.0 - lid_coverage(y, e, false, dx));
+                if lid <= 0.0 {
+                    return;
                 }
-            }
-        }
+                for c in bbox[2]..bbox[3] {
+                    let p = g.position_mm(r, c);
+                    let disc = coverage((radius_mm - p.length()) / dx);
+                    if disc > 0.0 {
+                        t_row[c] = (disc * lid) as f32 * static_row[c];
+                    }
+                }
+            });
         // Lashes: opaque arcs riding their lid.
         for lash in &lashes {
             let points = lash_polyline(
@@ -122,10 +130,7 @@ pub fn rasterise_aperture(
     // Transmitted power Σ t² Δ².
     let mut power = 0.0f64;
     for r in bbox[0]..bbox[1] {
-        power += t[r * n + bbox[2]..r * n + bbox[3]]
-            .iter()
-            .map(|&v| f64::from(v) * f64::from(v))
-            .sum::<f64>();
+        power += sum_squares_f64(&t[r * n + bbox[2]..r * n + bbox[3]]);
     }
     // Defocus phase at the reference wavelength.
     let defocus_d =
