@@ -17,7 +17,12 @@
 //! A(j) the total bilinear weight each source index receives; the footprint energy is a box sum of F₀.
 //! Then every wavelength's PSF carries exactly its share of energy, and white light stays white up to the
 //! light that leaves the window. The index tables are made once. [`rescale_naive`] is the slow oracle (one
-//! bilinear sample per pixel and wavelength, gains from a direct sum).
+//! bilinear sample per pixel and wavelength, gains from a direct sum); [`sampled_energy`] and
+//! [`footprint_energy`] are the one-at-a-time oracles of the per-frame sums.
+//!
+//! Normalisation: with the gains, wavelength i adds exactly wᵢ,Y·(footprint energy) of luminance, so the
+//! weights are divided by the total before any pixel is written: the colour PSF's luminance sums to 1
+//! without a pass over the planes.
 
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -350,9 +355,10 @@ impl ScaledChromatic {
 
 /// One output row of [`ScaledChromatic::integrate`]: every wavelength's bilinear sample of `mono`
 /// accumulated as XYZ into `xyz` (three rows of N), then converted to RGB in place. `scratch` (N +
-/// [`BLEND_PAD`]) holds the vertically blended source row. Dispatches to an AVX2 build of the same code where the CPU has it,
-/// whose horizontal pass gathers eight samples at once (the same operations in the same order, so the same
-/// bits: Rust never fuses a multiply and an add on its own).
+/// [`BLEND_PAD`]) holds the vertically blended source row. Dispatches to the widest build this CPU runs:
+/// AVX-512 (sixteen samples per step, picked from a 32-sample window by a two-source permute), AVX2 (eight
+/// per step by a memory gather) or portable Rust; all do the same operations in the same order, so they
+/// give the same bits (Rust never fuses a multiply and an add on its own; tested).
 #[allow(clippy::too_many_arguments)]
 fn integrate_row(
     row: usize,

@@ -460,12 +460,16 @@ impl TiledConvolver {
 
     /// Relative cost (FFT butterflies per channel, in real M × M transforms of M² log₂ M² each) of tiles of
     /// side `m` for this frame and kernel: each pair of tiles is one complex M × M transform (two real
-    /// ones) each way, an unpaired last row costing a pair, plus the kernel's.
+    /// ones) each way, an unpaired last row costing a pair, plus the kernel's. Sides with a factor 3 or 5
+    /// count 1.4× per butterfly: rustfft's power-of-two AVX kernels are that much faster (measured, one
+    /// thread, 1080p, k = 47: tiles of 256 took 49.8 ms where the butterfly count alone made 320, at
+    /// 53.2 ms, 1.32× cheaper).
     pub fn cost(w: usize, h: usize, k: usize, m: usize) -> f64 {
         let block = (m + 1).saturating_sub(k).max(1);
         let pairs = (w.div_ceil(block) * Self::pairs(h, block)) as f64;
         let per_fft = (m * m) as f64 * ((m * m) as f64).log2();
-        (4.0 * pairs + 2.0) * per_fft
+        let radix = if m.is_power_of_two() { 1.0 } else { 1.4 };
+        (4.0 * pairs + 2.0) * per_fft * radix
     }
 
     /// The forward 2-D transform of the M × M patches of `src` (sw × sh, zero outside) with corners
@@ -546,7 +550,7 @@ impl TiledConvolver {
         let spectra_ref = &spectra;
         let pairs = Self::pairs(h, block);
         let chunk = 2 * block * w;
-        // Channels × pairs of tile rows in parallel (6 units for 1080p in tiles of 320).
+        // Channels × pairs of tile rows in parallel (9 units for 1080p in tiles of 256).
         units
             .par_chunks_mut(pairs)
             .zip(out.into_par_iter())

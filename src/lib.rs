@@ -21,8 +21,8 @@
 //! println!("pupil {:.2} mm, {:.5}°/sample", state.pupil_mm, psf.degrees_per_pixel);
 //! ```
 
-// No unsafe code, but for one module: the AVX2 build of the chromatic row loop (chromatic::simd), behind
-// a CPU check, whose gathers are the measured hot path of the spectral stage.
+// No unsafe code, but for one module: the AVX-512 and AVX2 builds of the chromatic loops (chromatic::simd),
+// behind CPU checks, whose gathers are the measured hot path of the spectral stage.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
