@@ -492,28 +492,36 @@ impl TiledConvolver {
         let xb = ((x0 + m as isize).min(sw as isize)).max(xa as isize) as usize;
         let at = (xa as isize - x0) as usize;
         let inside = |y: isize| (y >= 0 && y < sh as isize && xa < xb).then_some(y as usize);
+        let len = xb - xa;
         for (i, row) in s.rows.chunks_exact_mut(m).enumerate() {
-            let a = inside(ya + i as isize);
-            let b = yb.and_then(|yb| inside(yb + i as isize));
-            row.fill(zero);
+            let line = |y: Option<usize>| y.map(|y| &src[y * sw + xa..y * sw + xb]);
+            let a = line(inside(ya + i as isize));
+            let b = line(yb.and_then(|yb| inside(yb + i as isize)));
             if a.is_none() && b.is_none() {
+                row.fill(zero);
                 continue;
             }
-            if let Some(y) = a {
-                for (z, &v) in row[at..at + (xb - xa)]
-                    .iter_mut()
-                    .zip(&src[y * sw + xa..y * sw + xb])
-                {
-                    z.re = v;
+            // One pass: zeros around the patch's columns, (a, b) pairs inside.
+            row[..at].fill(zero);
+            row[at + len..].fill(zero);
+            let patch = &mut row[at..at + len];
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    for ((z, &re), &im) in patch.iter_mut().zip(a).zip(b) {
+                        *z = Complex32::new(re, im);
+                    }
                 }
-            }
-            if let Some(y) = b {
-                for (z, &v) in row[at..at + (xb - xa)]
-                    .iter_mut()
-                    .zip(&src[y * sw + xa..y * sw + xb])
-                {
-                    z.im = v;
+                (Some(a), None) => {
+                    for (z, &re) in patch.iter_mut().zip(a) {
+                        *z = Complex32::new(re, 0.0);
+                    }
                 }
+                (None, Some(b)) => {
+                    for (z, &im) in patch.iter_mut().zip(b) {
+                        *z = Complex32::new(0.0, im);
+                    }
+                }
+                (None, None) => unreachable!("handled above"),
             }
             self.fwd.process_with_scratch(row, &mut s.scratch);
         }
@@ -537,18 +545,22 @@ impl TiledConvolver {
         );
         let (w, h, m, block) = (self.w, self.h, self.m, self.block);
         let r = k / 2;
-        // The kernels' spectra, each from the first unit's scratch (channels in turn: they are small).
+        // The kernels' spectra in parallel, each in its channel's first scratch set.
         let mut spectra = std::mem::take(&mut self.kernel_spectra);
         let mut units = std::mem::take(&mut self.units);
-        for (spectrum, kernel) in spectra.iter_mut().zip(kernels) {
-            let s = &mut units[0];
-            self.forward(s, kernel, k, k, 0, 0, None);
-            spectrum.copy_from_slice(&s.trans);
-        }
-        let norm = 1.0 / (m * m) as f32;
-        let this = &*self;
-        let spectra_ref = &spectra;
         let pairs = Self::pairs(h, block);
+        let this = &*self;
+        spectra
+            .par_iter_mut()
+            .zip(units.par_chunks_mut(pairs))
+            .zip(kernels)
+            .for_each(|((spectrum, scratches), kernel)| {
+                let s = &mut scratches[0];
+                this.forward(s, kernel, k, k, 0, 0, None);
+                spectrum.copy_from_slice(&s.trans);
+            });
+        let norm = 1.0 / (m * m) as f32;
+        let spectra_ref = &spectra;
         let chunk = 2 * block * w;
         // Channels × pairs of tile rows in parallel (9 units for 1080p in tiles of 256).
         units
