@@ -481,7 +481,8 @@ fn integrate_row_body<G: RowGather>(
     }
 }
 
-/// The AVX2 build of the row loop: the only unsafe code of the crate but for `main`'s signal set-up.
+/// The AVX-512 and AVX2 builds of the row loops: the only unsafe code of the crate but for `main`'s
+/// signal set-up.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod simd {
@@ -489,131 +490,76 @@ mod simd {
 
     use super::{AxisMap, Portable, RowGather, integrate_row_body};
 
-    /// Proof that this CPU has AVX2: only [`Avx2::detect`] makes one.
-    #[derive(Clone, Copy)]
-    pub(crate) struct Avx2(());
+    /// A token type `$name` that only `detect` makes (proof that the CPU has `$feature`), and the
+    /// crate's generic hot loops compiled with that feature enabled.
+    macro_rules! simd_build {
+        ($name:ident, $feature:tt, $what:literal) => {
+            #[doc = concat!("Proof that this CPU has ", $what, ": only `detect` makes one.")]
+            #[derive(Clone, Copy)]
+            pub(crate) struct $name(());
 
-    impl Avx2 {
-        /// `Some` where the CPU has AVX2.
-        #[inline]
-        pub(crate) fn detect() -> Option<Self> {
-            std::arch::is_x86_feature_detected!("avx2").then_some(Self(()))
-        }
+            impl $name {
+                #[doc = concat!("`Some` where the CPU has ", $what, ".")]
+                #[inline]
+                pub(crate) fn detect() -> Option<Self> {
+                    std::arch::is_x86_feature_detected!($feature).then_some(Self(()))
+                }
 
-        /// [`super::sampled_row_terms`] compiled for AVX2.
-        #[inline]
-        pub(crate) fn sampled_row_terms(
-            self,
-            i: usize,
-            row: &[f32],
-            maps: &[AxisMap],
-            terms: &mut [f64],
-        ) {
-            #[target_feature(enable = "avx2")]
-            fn build(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
-                super::sampled_row_terms(i, row, maps, terms)
+                #[doc = concat!("[`super::sampled_row_terms`] compiled for ", $what, ".")]
+                #[inline]
+                pub(crate) fn sampled_row_terms(
+                    self,
+                    i: usize,
+                    row: &[f32],
+                    maps: &[AxisMap],
+                    terms: &mut [f64],
+                ) {
+                    #[target_feature(enable = $feature)]
+                    fn build(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
+                        super::sampled_row_terms(i, row, maps, terms)
+                    }
+                    // SAFETY: the token exists only where the CPU has the feature.
+                    unsafe { build(i, row, maps, terms) }
+                }
+
+                #[doc = concat!("[`super::integrate_row`] compiled for ", $what, ".")]
+                #[allow(clippy::too_many_arguments)]
+                #[inline]
+                pub(crate) fn integrate_row(
+                    self,
+                    row: usize,
+                    n: usize,
+                    mono: &[f32],
+                    maps: &[AxisMap],
+                    weights: &[[f32; 3]],
+                    m: &[[f32; 3]; 3],
+                    xyz: [&mut [f32]; 3],
+                    scratch: &mut [f32],
+                ) {
+                    #[target_feature(enable = $feature)]
+                    #[allow(clippy::too_many_arguments)]
+                    fn build(
+                        token: $name,
+                        row: usize,
+                        n: usize,
+                        mono: &[f32],
+                        maps: &[AxisMap],
+                        weights: &[[f32; 3]],
+                        m: &[[f32; 3]; 3],
+                        xyz: [&mut [f32]; 3],
+                        scratch: &mut [f32],
+                    ) {
+                        integrate_row_body(token, row, n, mono, maps, weights, m, xyz, scratch);
+                    }
+                    // SAFETY: the token exists only where the CPU has the feature.
+                    unsafe { build(self, row, n, mono, maps, weights, m, xyz, scratch) }
+                }
             }
-            // SAFETY: an `Avx2` exists only where the CPU has AVX2.
-            unsafe { build(i, row, maps, terms) }
-        }
-
-        /// [`super::integrate_row`] compiled for AVX2.
-        #[allow(clippy::too_many_arguments)]
-        #[inline]
-        pub(crate) fn integrate_row(
-            self,
-            row: usize,
-            n: usize,
-            mono: &[f32],
-            maps: &[AxisMap],
-            weights: &[[f32; 3]],
-            m: &[[f32; 3]; 3],
-            xyz: [&mut [f32]; 3],
-            scratch: &mut [f32],
-        ) {
-            // SAFETY: an `Avx2` exists only where the CPU has AVX2.
-            unsafe { integrate_row_avx2(self, row, n, mono, maps, weights, m, xyz, scratch) }
-        }
+        };
     }
 
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    fn integrate_row_avx2(
-        avx2: Avx2,
-        row: usize,
-        n: usize,
-        mono: &[f32],
-        maps: &[AxisMap],
-        weights: &[[f32; 3]],
-        m: &[[f32; 3]; 3],
-        xyz: [&mut [f32]; 3],
-        scratch: &mut [f32],
-    ) {
-        integrate_row_body(avx2, row, n, mono, maps, weights, m, xyz, scratch);
-    }
-
-    /// Proof that this CPU has AVX-512 F: only [`Avx512::detect`] makes one.
-    #[derive(Clone, Copy)]
-    pub(crate) struct Avx512(());
-
-    impl Avx512 {
-        /// `Some` where the CPU has AVX-512 F.
-        #[inline]
-        pub(crate) fn detect() -> Option<Self> {
-            std::arch::is_x86_feature_detected!("avx512f").then_some(Self(()))
-        }
-
-        /// [`super::sampled_row_terms`] compiled for AVX-512 F.
-        #[inline]
-        pub(crate) fn sampled_row_terms(
-            self,
-            i: usize,
-            row: &[f32],
-            maps: &[AxisMap],
-            terms: &mut [f64],
-        ) {
-            #[target_feature(enable = "avx512f")]
-            fn build(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
-                super::sampled_row_terms(i, row, maps, terms)
-            }
-            // SAFETY: an `Avx512` exists only where the CPU has AVX-512 F.
-            unsafe { build(i, row, maps, terms) }
-        }
-
-        /// [`super::integrate_row`] compiled for AVX-512 F.
-        #[allow(clippy::too_many_arguments)]
-        #[inline]
-        pub(crate) fn integrate_row(
-            self,
-            row: usize,
-            n: usize,
-            mono: &[f32],
-            maps: &[AxisMap],
-            weights: &[[f32; 3]],
-            m: &[[f32; 3]; 3],
-            xyz: [&mut [f32]; 3],
-            scratch: &mut [f32],
-        ) {
-            // SAFETY: an `Avx512` exists only where the CPU has AVX-512 F.
-            unsafe { integrate_row_avx512(self, row, n, mono, maps, weights, m, xyz, scratch) }
-        }
-    }
-
-    #[target_feature(enable = "avx512f")]
-    #[allow(clippy::too_many_arguments)]
-    fn integrate_row_avx512(
-        avx512: Avx512,
-        row: usize,
-        n: usize,
-        mono: &[f32],
-        maps: &[AxisMap],
-        weights: &[[f32; 3]],
-        m: &[[f32; 3]; 3],
-        xyz: [&mut [f32]; 3],
-        scratch: &mut [f32],
-    ) {
-        integrate_row_body(avx512, row, n, mono, maps, weights, m, xyz, scratch);
-    }
+    simd_build!(Avx2, "avx2", "AVX2");
+    simd_build!(Avx512, "avx512f", "AVX-512 F");
 
     /// Sixteen outputs at a time without a memory gather: the sources of sixteen consecutive outputs lie
     /// in a window of 32 samples starting at the first one's index (for scales below 31/15 ≈ 2, which

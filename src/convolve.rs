@@ -255,7 +255,7 @@ fn inverse_row(
 ) {
     let half = row.len();
     row[0].im = 0.0;
-    if real.len() % 2 == 0 {
+    if real.len().is_multiple_of(2) {
         row[half - 1].im = 0.0;
     }
     c2r.process_with_scratch(row, real, scratch)
