@@ -10,7 +10,9 @@
 //! Convolution: out = img ⊛ K with the kernel centred, computed as IFFT(FFT(img_pad)·FFT(K_pad)) on a
 //! grid padded to at least (W + k − 1) × (H + k − 1), so nothing wraps around an edge; real-to-complex
 //! transforms along rows (realfft), complex along columns (rustfft, on the transposed half spectrum).
-//! Plans and buffers are made once per size. Channels run in parallel.
+//! For kernels small against the frame, overlap-save tiles ([`TiledConvolver`]) do the same per tile, two
+//! tiles at a time as one complex plane. Plans and buffers are made once per size. Channels run in
+//! parallel.
 
 use std::sync::Arc;
 
@@ -214,7 +216,7 @@ struct Channel {
 }
 
 /// The 1-D plans of a real 2-D transform of pw × ph: rows real-to-complex and back (realfft), columns
-/// complex forward and inverse (rustfft); shared by both convolvers.
+/// complex forward and inverse (rustfft), for [`FftConvolver`].
 struct Plans2d {
     r2c: Arc<dyn RealToComplex<f32>>,
     c2r: Arc<dyn ComplexToReal<f32>>,
