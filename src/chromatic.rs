@@ -561,6 +561,37 @@ mod simd {
     simd_build!(Avx2, "avx2", "AVX2");
     simd_build!(Avx512, "avx512f", "AVX-512 F");
 
+    /// The one length of a row's index, fraction and X, Y, Z slices (panics if they differ: the SIMD
+    /// loops below index all five by it).
+    #[inline(always)]
+    fn common_length(index: &[u32], frac: &[f32], [xs, ys, zs]: [&[f32]; 3]) -> usize {
+        let len = index.len();
+        assert!(
+            frac.len() == len && xs.len() == len && ys.len() == len && zs.len() == len,
+            "row lengths differ"
+        );
+        len
+    }
+
+    /// The portable loop over outputs `span` of a row (the SIMD loops' tails and fallbacks).
+    #[inline(always)]
+    fn portable_span(
+        blend: &[f32],
+        index: &[u32],
+        frac: &[f32],
+        w: [f32; 3],
+        [xs, ys, zs]: [&mut [f32]; 3],
+        span: std::ops::Range<usize>,
+    ) {
+        Portable.gather_accumulate(
+            blend,
+            &index[span.clone()],
+            &frac[span.clone()],
+            w,
+            [&mut xs[span.clone()], &mut ys[span.clone()], &mut zs[span]],
+        );
+    }
+
     /// Sixteen outputs at a time without a memory gather: the sources of sixteen consecutive outputs lie
     /// in a window of 32 samples starting at the first one's index (for scales below 31/15 ≈ 2, which
     /// covers every visible wavelength against any visible reference), so two 16-wide loads and a
@@ -575,11 +606,7 @@ mod simd {
             w: [f32; 3],
             [xs, ys, zs]: [&mut [f32]; 3],
         ) {
-            let len = index.len();
-            assert!(
-                frac.len() == len && xs.len() == len && ys.len() == len && zs.len() == len,
-                "row lengths differ"
-            );
+            let len = common_length(index, frac, [xs, ys, zs]);
             let body = len / 16 * 16;
             // SAFETY: AVX-512 F is present (`self` exists); index, frac and row loads and stores stay below
             // `body` ≤ len of each slice; the window loads read blend[base .. base + 32], checked below
@@ -594,13 +621,7 @@ mod simd {
                 for o in (0..body).step_by(16) {
                     let (base, last) = (index[o] as usize, index[o + 15] as usize);
                     if last < base || last + 1 - base > 31 || base + 32 > blend.len() {
-                        Portable.gather_accumulate(
-                            blend,
-                            &index[o..o + 16],
-                            &frac[o..o + 16],
-                            w,
-                            [&mut xs[o..o + 16], &mut ys[o..o + 16], &mut zs[o..o + 16]],
-                        );
+                        portable_span(blend, index, frac, w, [xs, ys, zs], o..o + 16);
                         continue;
                     }
                     let low = _mm512_loadu_ps(blend.as_ptr().add(base));
@@ -620,13 +641,7 @@ mod simd {
                     }
                 }
             }
-            Portable.gather_accumulate(
-                blend,
-                &index[body..],
-                &frac[body..],
-                w,
-                [&mut xs[body..], &mut ys[body..], &mut zs[body..]],
-            );
+            portable_span(blend, index, frac, w, [xs, ys, zs], body..len);
         }
     }
 
@@ -640,11 +655,7 @@ mod simd {
             w: [f32; 3],
             [xs, ys, zs]: [&mut [f32]; 3],
         ) {
-            let len = index.len();
-            assert!(
-                frac.len() == len && xs.len() == len && ys.len() == len && zs.len() == len,
-                "row lengths differ"
-            );
+            let len = common_length(index, frac, [xs, ys, zs]);
             // Every gathered index j and j + 1 must lie in `blend` (and fit an i32).
             let top = index.iter().copied().max().unwrap_or(0) as usize;
             assert!(
@@ -677,13 +688,7 @@ mod simd {
                     }
                 }
             }
-            Portable.gather_accumulate(
-                blend,
-                &index[body..],
-                &frac[body..],
-                w,
-                [&mut xs[body..], &mut ys[body..], &mut zs[body..]],
-            );
+            portable_span(blend, index, frac, w, [xs, ys, zs], body..len);
         }
     }
 }
