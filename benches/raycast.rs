@@ -1,13 +1,15 @@
-//! Primary rays per second: closest hits of camera rays (thin lens, stratified samples) against a
-//! ~100 k-triangle scene at 1280 × 720, with 1 and 16 samples per pixel, on 1 and 2 threads; and the BVH
-//! build. The scene (a 224 × 224 height field, 100 352 triangles) is also written to
+//! Primary rays per second: closest hits of camera rays (thin lens, the renderer's jittered and
+//! stratified samples, cast as the renderer casts them: packets of 16) against a ~100 k-triangle scene at
+//! 1280 × 720, with 1 and 16 samples per pixel, on 1 and 2 threads; the same rays one at a time on 1
+//! thread; and the BVH build. The scene (a 224 × 224 height field, 100 352 triangles) is also written to
 //! `target/raycast_scene.obj` for a side-by-side run in another renderer.
 
 mod support;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use eyeglare::bvh::{Bvh, Triangle};
-use eyeglare::camera::{CameraView, concentric_disc};
+use eyeglare::camera::CameraView;
+use eyeglare::render::{TILE, sample_position, tile_packets};
 use eyeglare::scene::{CameraConfig, LensModel};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -73,21 +75,42 @@ fn camera(samples: u32) -> CameraView {
     CameraView::at(&config, 0.0, None, None)
 }
 
-/// Casts every primary ray of `view` and returns the number of hits.
+/// Casts every primary ray of `view` as the renderer does (4 × 4-pixel tiles, samples from
+/// `render::sample_position`, packets of 16) and returns the number of hits.
 fn cast(bvh: &Bvh, view: &CameraView) -> usize {
+    let w = view.width as usize;
+    (0..view.height as usize)
+        .into_par_iter()
+        .step_by(TILE)
+        .map(|y0| {
+            let th = TILE.min(view.height as usize - y0);
+            let mut hits = 0;
+            for x0 in (0..w).step_by(TILE) {
+                let tw = TILE.min(w - x0);
+                tile_packets(view, 1, 0, [x0, y0, tw, th], |packet, lanes, _| {
+                    let found = bvh.closest_packet(packet);
+                    hits += found.triangle[..lanes]
+                        .iter()
+                        .filter(|&&t| t != u32::MAX)
+                        .count();
+                });
+            }
+            hits
+        })
+        .sum()
+}
+
+/// The same rays one at a time ([`Bvh::closest`], the packets' oracle), for the packets' gain.
+fn cast_single(bvh: &Bvh, view: &CameraView) -> usize {
     let (w, h, spp) = (view.width as usize, view.height as usize, view.samples);
-    let m = (f64::from(spp).sqrt().ceil() as u32).max(1);
     (0..h)
         .into_par_iter()
         .map(|y| {
             let mut hits = 0;
             for x in 0..w {
                 for s in 0..spp {
-                    let (u, v) = (
-                        ((s % m) as f32 + 0.5) / m as f32,
-                        ((s / m) as f32 + 0.5) / m as f32,
-                    );
-                    let ray = view.ray(x as f32 + 0.5, y as f32 + 0.5, concentric_disc(u, v));
+                    let (px, py, lens) = sample_position(1, 0, w, (x, y), s, spp);
+                    let ray = view.ray(px, py, lens);
                     hits += bvh.closest(&ray, f32::INFINITY, u32::MAX).is_some() as usize;
                 }
             }
@@ -119,6 +142,13 @@ fn raycast(c: &mut Criterion) {
             group.bench_function(BenchmarkId::new(format!("primary_{threads}t"), spp), |b| {
                 b.iter(|| pool.install(|| std::hint::black_box(cast(&bvh, &view))))
             });
+            if threads == 1 {
+                assert_eq!(cast(&bvh, &view), cast_single(&bvh, &view));
+                let id = BenchmarkId::new("primary_single_ray_1t", spp);
+                group.bench_function(id, |b| {
+                    b.iter(|| pool.install(|| std::hint::black_box(cast_single(&bvh, &view))))
+                });
+            }
         }
     }
     group.finish();

@@ -113,6 +113,7 @@ impl CameraView {
 
     /// Pinhole direction (not normalised, forward component 1) for continuous pixel coordinates (x, y),
     /// x right and y down in pixels.
+    #[inline(always)]
     pub fn direction(&self, x: f32, y: f32) -> Vec3 {
         let s = 2.0 * x / self.width as f32 - 1.0;
         let t = 1.0 - 2.0 * y / self.height as f32;
@@ -120,6 +121,7 @@ impl CameraView {
     }
 
     /// The ray for pixel position (x, y) and lens sample `lens` in the unit disc.
+    #[inline(always)]
     pub fn ray(&self, x: f32, y: f32, lens: (f32, f32)) -> Ray {
         let dir = self.direction(x, y);
         if self.aperture_m <= 0.0 {
@@ -128,13 +130,23 @@ impl CameraView {
                 dir,
             };
         }
-        let radius = 0.5
-            * match self.model {
-                LensModel::ThinLens => self.aperture_m,
-                LensModel::Lecture => self.delta_infinity_m(),
-            };
+        self.lens_ray(dir, lens, self.lens_radius_m())
+    }
+
+    /// Radius of the disc the rays leave from, m: ℓ/2 for the thin lens, δ∞/2 for the lectures' model.
+    #[inline(always)]
+    pub fn lens_radius_m(&self) -> f32 {
+        0.5 * match self.model {
+            LensModel::ThinLens => self.aperture_m,
+            LensModel::Lecture => self.delta_infinity_m(),
+        }
+    }
+
+    /// The ray from lens sample `lens` (unit disc, scaled to `radius` m) towards the point where the
+    /// pinhole direction `dir` (forward component 1) meets the plane of focus.
+    #[inline(always)]
+    pub fn lens_ray(&self, dir: Vec3, lens: (f32, f32), radius: f32) -> Ray {
         let origin = self.eye + radius * (lens.0 * self.right + lens.1 * self.up);
-        // The pinhole ray's point on the plane of focus (dir has forward component 1).
         let focus = self.eye + dir * self.focus_m;
         Ray {
             origin,
@@ -188,19 +200,37 @@ fn interpolate(camera: &CameraConfig, t_s: f64) -> (Vec3, Vec3) {
     at(keys.last().expect("non-empty"))
 }
 
-/// Shirley & Chiu's concentric mapping of the unit square to the unit disc.
+/// Shirley & Chiu's concentric mapping of the unit square to the unit disc: the square's concentric
+/// squares go to circles, (a, b) = (2u − 1, 2v − 1) to radius r = a, angle φ = (π/4)(b/a) where |a| > |b|,
+/// and r = b, φ = π/2 − (π/4)(a/b) elsewhere. Written without branches (both halves computed, one
+/// selected) and with [`sin_cos_quarter`] for φ's functions, so that a loop over a packet's lanes
+/// vectorises; one definition serves one ray and sixteen alike.
+#[inline(always)]
 pub fn concentric_disc(u: f32, v: f32) -> (f32, f32) {
     let (a, b) = (2.0 * u - 1.0, 2.0 * v - 1.0);
-    if a == 0.0 && b == 0.0 {
-        return (0.0, 0.0);
-    }
-    let (r, phi) = if a.abs() > b.abs() {
-        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    let wide = a.abs() > b.abs();
+    let (r, q) = if wide { (a, b / a) } else { (b, a / b) };
+    // wide: (r cos φ, r sin φ) with φ = (π/4)q; tall: φ = π/2 − (π/4)q, so cos φ and sin φ swap.
+    let (sin, cos) = sin_cos_quarter(std::f32::consts::FRAC_PI_4 * q);
+    let (x, y) = if wide {
+        (r * cos, r * sin)
     } else {
-        (
-            b,
-            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
-        )
+        (r * sin, r * cos)
     };
-    (r * phi.cos(), r * phi.sin())
+    if a == 0.0 && b == 0.0 {
+        (0.0, 0.0)
+    } else {
+        (x, y)
+    }
+}
+
+/// sin x and cos x for |x| ≤ π/4 by Taylor-form polynomials with minimax coefficients (those of the
+/// Cephes library's single-precision sinf/cosf kernels): within 1e-7 of the true values there (tested
+/// against f64 sin and cos), in f32, without a branch or a table.
+#[inline(always)]
+pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
+    let z = x * x;
+    let sin = x + x * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let cos = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    (sin, cos)
 }

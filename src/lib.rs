@@ -44,6 +44,7 @@ pub mod image_io;
 pub mod io;
 pub mod memory;
 pub mod noise;
+pub mod packet;
 pub mod params;
 pub mod plot;
 pub mod psf;

@@ -69,6 +69,7 @@ impl SparseNoise {
 }
 
 /// SplitMix64 step: a well-mixed 64-bit value from a counter state.
+#[inline(always)]
 pub fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;

@@ -11,10 +11,12 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::bvh::{Bvh, Ray};
+use crate::bvh::{Bvh, Hit, Ray};
 use crate::camera::{CameraView, concentric_disc};
 use crate::noise::splitmix64;
+use crate::packet::{LANES, RayPacket};
 use crate::scene::{LightKind, Scene, luminance, unit_luminance};
+use multiversion::multiversion;
 
 /// A scene-linear RGB image, row-major, row 0 at the top, in cd/m².
 #[derive(Clone, Debug, PartialEq)]
@@ -56,6 +58,21 @@ pub struct Renderer {
     pub scene: Scene,
 }
 
+/// Side of the square pixel tiles whose samples are cast as packets: a tile's records (pixel-major, then
+/// sample) fill packets of [`LANES`] rays — one pixel's 16 lens samples, or 16 pinhole pixels of a 4 × 4
+/// tile.
+pub const TILE: usize = 4;
+
+/// A reflecting surface point: what its light terms need.
+struct Surface {
+    /// Diffuse albedo.
+    kd: Vec3,
+    /// Normal facing the ray.
+    n: Vec3,
+    /// Shadow-ray origin, a relative epsilon off the surface.
+    origin: Vec3,
+}
+
 impl Renderer {
     /// Builds the BVH for `scene`.
     pub fn new(scene: Scene) -> Self {
@@ -63,12 +80,13 @@ impl Renderer {
         Self { bvh, scene }
     }
 
-    /// Radiance along `ray`, cd/m² per channel.
-    pub fn radiance(&self, ray: &Ray) -> Vec3 {
-        let sky = self.scene.sky.radiance_cd_m2 * unit_luminance(self.scene.sky.colour);
-        let Some(hit) = self.bvh.closest(ray, f32::INFINITY, u32::MAX) else {
-            return sky;
-        };
+    /// The sky's radiance, cd/m² per channel.
+    fn sky(&self) -> Vec3 {
+        self.scene.sky.radiance_cd_m2 * unit_luminance(self.scene.sky.colour)
+    }
+
+    /// Emission and sky at `hit`, and the surface for its light terms (`None` where it reflects nothing).
+    fn surface(&self, ray: &Ray, hit: &Hit, sky: Vec3) -> (Vec3, Option<Surface>) {
         let tri = &self.bvh.triangles[hit.triangle as usize];
         let material = self.scene.materials[tri.material as usize];
         let p = ray.origin + ray.dir * hit.t;
@@ -77,86 +95,324 @@ impl Renderer {
             n = -n;
         }
         // Emission and the unshadowed sky term.
-        let mut l = material.ke + material.kd * sky;
+        let l = material.ke + material.kd * sky;
         if material.kd == Vec3::ZERO {
-            return l;
+            return (l, None);
         }
         // Start shadow rays a relative epsilon off the surface, skipping the triangle itself.
         let origin = p + n * (1e-4 * (1.0 + p.abs().max_element()));
+        (
+            l,
+            Some(Surface {
+                kd: material.kd,
+                n,
+                origin,
+            }),
+        )
+    }
+
+    /// Light `light`'s direct term at `surface` if it is lit there (facing, inside a spot's cone): the
+    /// shadow ray (t in (0, 1) reaches the light) and the reflected radiance, cd/m² per channel.
+    fn light_term(&self, light: &crate::scene::Light, surface: &Surface) -> Option<(Ray, Vec3)> {
+        let to = Vec3::from(light.position) - surface.origin;
+        let r2 = to.length_squared();
+        if r2 <= 0.0 {
+            return None;
+        }
+        let omega = to / r2.sqrt();
+        let cos = surface.n.dot(omega);
+        if cos <= 0.0 {
+            return None;
+        }
+        let mut intensity = light.intensity_cd;
+        if light.kind == LightKind::Spot {
+            let axis = Vec3::from(light.direction).normalize_or_zero();
+            let c = (-omega).dot(axis);
+            let (outer, inner) = (
+                light.cone_deg.to_radians().cos(),
+                (0.8 * light.cone_deg).to_radians().cos(),
+            );
+            let x = ((c - outer) / (inner - outer)).clamp(0.0, 1.0);
+            intensity *= x * x * (3.0 - 2.0 * x);
+            if intensity <= 0.0 {
+                return None;
+            }
+        }
+        let illuminance = intensity * cos / r2;
+        Some((
+            Ray {
+                origin: surface.origin,
+                dir: to,
+            },
+            surface.kd / std::f32::consts::PI * illuminance * unit_luminance(light.colour),
+        ))
+    }
+
+    /// Radiance along `ray`, cd/m² per channel: one ray at a time, the oracle of [`Renderer::render`]'s
+    /// packets.
+    pub fn radiance(&self, ray: &Ray) -> Vec3 {
+        let sky = self.sky();
+        let Some(hit) = self.bvh.closest(ray, f32::INFINITY, u32::MAX) else {
+            return sky;
+        };
+        let (mut l, surface) = self.surface(ray, &hit, sky);
+        let Some(surface) = surface else {
+            return l;
+        };
         for light in &self.scene.lights {
-            let to = Vec3::from(light.position) - origin;
-            let r2 = to.length_squared();
-            if r2 <= 0.0 {
-                continue;
-            }
-            let omega = to / r2.sqrt();
-            let cos = n.dot(omega);
-            if cos <= 0.0 {
-                continue;
-            }
-            let mut intensity = light.intensity_cd;
-            if light.kind == LightKind::Spot {
-                let axis = Vec3::from(light.direction).normalize_or_zero();
-                let c = (-omega).dot(axis);
-                let (outer, inner) = (
-                    light.cone_deg.to_radians().cos(),
-                    (0.8 * light.cone_deg).to_radians().cos(),
-                );
-                let x = ((c - outer) / (inner - outer)).clamp(0.0, 1.0);
-                intensity *= x * x * (3.0 - 2.0 * x);
-                if intensity <= 0.0 {
-                    continue;
-                }
-            }
-            if self
-                .bvh
-                .occluded(&Ray { origin, dir: to }, 1.0, hit.triangle)
+            if let Some((shadow, term)) = self.light_term(light, &surface)
+                && !self.bvh.occluded(&shadow, 1.0, hit.triangle)
             {
-                continue;
+                l += term;
             }
-            let illuminance = intensity * cos / r2;
-            l += material.kd / std::f32::consts::PI * illuminance * unit_luminance(light.colour);
         }
         l
     }
 
-    /// Renders `view` into `image` (resized to the view), rows in parallel.
+    /// Radiance of every active lane of `packet` (t_max > 0), as [`Renderer::radiance`] gives it ray by
+    /// ray: the same operations per lane, with the closest hits and, light by light, the shadow rays cast
+    /// as packets. Inactive lanes are left as they are.
+    pub fn radiance_packet(&self, packet: &RayPacket, out: &mut [Vec3; LANES]) {
+        let sky = self.sky();
+        let hits = self.bvh.closest_packet(packet);
+        let mut surfaces: [Option<Surface>; LANES] = std::array::from_fn(|_| None);
+        for k in (0..LANES).filter(|&k| packet.t_max[k] > 0.0) {
+            out[k] = match hits.get(k) {
+                None => sky,
+                Some(hit) => {
+                    let (l, surface) = self.surface(&packet.ray(k), &hit, sky);
+                    surfaces[k] = surface;
+                    l
+                }
+            };
+        }
+        if surfaces.iter().all(Option::is_none) {
+            return;
+        }
+        let mut terms = [Vec3::ZERO; LANES];
+        for light in &self.scene.lights {
+            let mut shadows = RayPacket::EMPTY;
+            let mut any = false;
+            for (k, surface) in surfaces.iter().enumerate() {
+                if let Some(surface) = surface
+                    && let Some((ray, term)) = self.light_term(light, surface)
+                {
+                    shadows.set(k, &ray, 1.0);
+                    terms[k] = term;
+                    any = true;
+                }
+            }
+            if !any {
+                continue;
+            }
+            let blocked = self.bvh.occluded_packet(&shadows, &hits.triangle);
+            for k in 0..LANES {
+                if shadows.t_max[k] > 0.0 && !blocked[k] {
+                    out[k] += terms[k];
+                }
+            }
+        }
+    }
+
+    /// Renders `view` into `image` (resized to the view): bands of [`TILE`] rows in parallel, each cut
+    /// into tiles whose samples go as packets ([`tile_packets`]).
     pub fn render(&self, view: &CameraView, seed: u64, frame: u64, image: &mut HdrImage) {
         let (w, h) = (view.width as usize, view.height as usize);
         if image.width != w || image.height != h {
             *image = HdrImage::new(w, h);
         }
-        let samples = view.samples.max(1);
-        let strata = (f64::from(samples).sqrt().ceil() as u32).max(1);
+        let samples = view.samples.max(1) as f32;
         image
             .rgb
-            .par_chunks_mut(w)
+            .par_chunks_mut(TILE * w)
             .enumerate()
-            .for_each(|(y, row)| {
-                for (x, out) in row.iter_mut().enumerate() {
-                    let mut sum = Vec3::ZERO;
-                    for s in 0..samples {
-                        let (px, py, lens) = if samples == 1 {
-                            ((x as f32 + 0.5), (y as f32 + 0.5), (0.0, 0.0))
-                        } else {
-                            let mut state = seed
-                                ^ frame.wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                                ^ ((y * w + x) as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93)
-                                ^ u64::from(s);
-                            let mut u =
-                                || (splitmix64(&mut state) >> 40) as f32 / (1u64 << 24) as f32;
-                            let (jx, jy) = (u(), u());
-                            // Stratified lens sample: cell (s mod m, s div m) of an m × m grid, jittered.
-                            let (cx, cy) = (s % strata, s / strata);
-                            let lu = (cx as f32 + u()) / strata as f32;
-                            let lv = ((cy as f32 + u()) / strata as f32).min(0.999_999);
-                            (x as f32 + jx, y as f32 + jy, concentric_disc(lu, lv))
-                        };
-                        sum += self.radiance(&view.ray(px, py, lens));
+            .for_each(|(band, rows)| {
+                let (y0, th) = (band * TILE, rows.len() / w);
+                let mut radiance = [Vec3::ZERO; LANES];
+                for x0 in (0..w).step_by(TILE) {
+                    let tw = TILE.min(w - x0);
+                    let mut sums = [Vec3::ZERO; TILE * TILE];
+                    tile_packets(
+                        view,
+                        seed,
+                        frame,
+                        [x0, y0, tw, th],
+                        |packet, lanes, owners| {
+                            self.radiance_packet(packet, &mut radiance);
+                            for k in 0..lanes {
+                                sums[owners[k]] += radiance[k];
+                            }
+                        },
+                    );
+                    for (p, sum) in sums.iter().enumerate().take(tw * th) {
+                        rows[(p / tw) * w + x0 + p % tw] = (*sum / samples).to_array();
                     }
-                    *out = (sum / samples as f32).to_array();
                 }
             });
+    }
+}
+
+/// Where sample `s` of pixel (x, y) of a `width`-pixel-wide view looks: continuous pixel coordinates and a
+/// point on the unit lens disc. One sample per pixel goes through the pixel's centre (and the lens centre);
+/// more are jittered in the pixel and stratified on the lens (cell (s mod m, s div m) of an m × m grid,
+/// m = ⌈√samples⌉), from a hash of (seed, frame, pixel, sample), so no pixel depends on another or on the
+/// thread count.
+pub fn sample_position(
+    seed: u64,
+    frame: u64,
+    width: usize,
+    (x, y): (usize, usize),
+    s: u32,
+    samples: u32,
+) -> (f32, f32, (f32, f32)) {
+    if samples <= 1 {
+        return ((x as f32 + 0.5), (y as f32 + 0.5), (0.0, 0.0));
+    }
+    let strata = strata(samples);
+    let cell = (s % strata, s / strata);
+    jittered(
+        seed,
+        frame,
+        width as u64,
+        (x as u32, y as u32),
+        s,
+        cell,
+        strata,
+    )
+}
+
+/// m = ⌈√samples⌉, the side of the lens strata grid.
+fn strata(samples: u32) -> u32 {
+    (f64::from(samples).sqrt().ceil() as u32).max(1)
+}
+
+/// The jittered sample of [`sample_position`], given its lens cell; no branch, so lane loops vectorise.
+#[inline(always)]
+fn jittered(
+    seed: u64,
+    frame: u64,
+    width: u64,
+    (x, y): (u32, u32),
+    s: u32,
+    (cx, cy): (u32, u32),
+    strata: u32,
+) -> (f32, f32, (f32, f32)) {
+    let mut state = seed
+        ^ frame.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (u64::from(y) * width + u64::from(x)).wrapping_mul(0xD6E8_FEB8_6659_FD93)
+        ^ u64::from(s);
+    let mut u = || (splitmix64(&mut state) >> 40) as f32 / (1u64 << 24) as f32;
+    let (jx, jy) = (u(), u());
+    let lu = (cx as f32 + u()) / strata as f32;
+    let lv = ((cy as f32 + u()) / strata as f32).min(0.999_999);
+    (x as f32 + jx, y as f32 + jy, concentric_disc(lu, lv))
+}
+
+/// The records of one packet: per lane the pixel, the sample number and its lens cell.
+#[derive(Clone, Copy, Default)]
+struct LaneRecords {
+    x: [u32; LANES],
+    y: [u32; LANES],
+    s: [u32; LANES],
+    cell_x: [u32; LANES],
+    cell_y: [u32; LANES],
+}
+
+/// Casts the primary rays of tile `[x0, y0, tw, th]` of `view` (at most [`TILE`] × [`TILE`] pixels) as
+/// packets: the tile's records — pixel by pixel in row order, each pixel's samples in order — fill
+/// packets of [`LANES`] rays, and `cast(packet, lanes, owners)` gets each, with its first `lanes` lanes
+/// active and `owners[k]` the tile pixel (row-major) of lane k. Each lane's ray is the one
+/// [`sample_position`] and [`CameraView::ray`] give, bit for bit (tested).
+pub fn tile_packets(
+    view: &CameraView,
+    seed: u64,
+    frame: u64,
+    [x0, y0, tw, th]: [usize; 4],
+    mut cast: impl FnMut(&RayPacket, usize, &[usize; LANES]),
+) {
+    let samples = view.samples.max(1);
+    let strata = strata(samples);
+    let mut records = LaneRecords::default();
+    let mut packet = RayPacket::EMPTY;
+    let mut owners = [0usize; LANES];
+    let mut lane = 0;
+    for p in 0..tw * th {
+        let (x, y) = ((x0 + p % tw) as u32, (y0 + p / tw) as u32);
+        let (mut cx, mut cy) = (0, 0);
+        for s in 0..samples {
+            records.x[lane] = x;
+            records.y[lane] = y;
+            records.s[lane] = s;
+            records.cell_x[lane] = cx;
+            records.cell_y[lane] = cy;
+            owners[lane] = p;
+            lane += 1;
+            cx += 1;
+            if cx == strata {
+                cx = 0;
+                cy += 1;
+            }
+            if lane == LANES {
+                fill_packet(view, seed, frame, &records, lane, &mut packet);
+                cast(&packet, lane, &owners);
+                lane = 0;
+            }
+        }
+    }
+    if lane > 0 {
+        fill_packet(view, seed, frame, &records, lane, &mut packet);
+        cast(&packet, lane, &owners);
+    }
+}
+
+/// The rays of `records`' first `lanes` lanes (the rest inactive), lane by lane as [`sample_position`]
+/// and [`CameraView::ray`] make them; the per-view branches are outside the lane loops, which the compiler
+/// vectorises (for AVX-512 or AVX2 where the CPU has them).
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn fill_packet(
+    view: &CameraView,
+    seed: u64,
+    frame: u64,
+    records: &LaneRecords,
+    lanes: usize,
+    packet: &mut RayPacket,
+) {
+    let samples = view.samples.max(1);
+    let (mut px, mut py) = ([0f32; LANES], [0f32; LANES]);
+    let (mut lu, mut lv) = ([0f32; LANES], [0f32; LANES]);
+    if samples <= 1 {
+        for k in 0..LANES {
+            px[k] = records.x[k] as f32 + 0.5;
+            py[k] = records.y[k] as f32 + 0.5;
+        }
+    } else {
+        let strata = strata(samples);
+        let width = u64::from(view.width);
+        for k in 0..LANES {
+            let (x, y, (u, v)) = jittered(
+                seed,
+                frame,
+                width,
+                (records.x[k], records.y[k]),
+                records.s[k],
+                (records.cell_x[k], records.cell_y[k]),
+                strata,
+            );
+            (px[k], py[k], lu[k], lv[k]) = (x, y, u, v);
+        }
+    }
+    let radius = view.lens_radius_m();
+    for k in 0..LANES {
+        let dir = view.direction(px[k], py[k]);
+        let ray = if view.aperture_m <= 0.0 {
+            Ray {
+                origin: view.eye,
+                dir,
+            }
+        } else {
+            view.lens_ray(dir, (lu[k], lv[k]), radius)
+        };
+        packet.set(k, &ray, if k < lanes { f32::INFINITY } else { -1.0 });
     }
 }
 

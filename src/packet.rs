@@ -1,0 +1,393 @@
+//! Sixteen-ray packets through the BVH: closest hits of camera rays and any-hit tests of shadow rays.
+//!
+//! A pixel's lens samples (they leave a disc a few millimetres wide and meet again on the plane of focus),
+//! or a 4 × 4 block of pinhole pixels, are nearly parallel rays from nearly one point: they visit nearly the
+//! same nodes. A packet traverses the tree once for all of them (Wald et al. 2001, "Interactive rendering
+//! with coherent ray tracing"; the masked variant of Embree's `rtcIntersect16`): each node's box is
+//! fetched once and slab-tested against all sixteen rays, each leaf triangle is Möller–Trumbore-tested
+//! against all sixteen, and a node is entered when any lane still needs it. Every lane keeps its own
+//! t limit, so the answer of each lane is its own closest hit whatever the others do.
+//!
+//! The lane loops are plain arrays of 16 `f32`: the compiler turns them into one AVX-512 register, two
+//! AVX2 registers or four SSE registers; `multiversion` compiles the traversal for each and picks the
+//! best the CPU has at run time. Each lane does the same floating-point operations in the same order as
+//! [`Bvh::closest`] and [`Bvh::occluded`] (no fused multiply–adds: Rust never contracts), so a lane's hit
+//! distance has the bits of the single-ray query — the oracle, itself checked against brute force.
+//! Only ties between two triangles at exactly the same distance may resolve to the other triangle,
+//! since the packet visits nodes in its own order.
+
+// Lane loops index several arrays by the lane: the shape the vectoriser wants.
+#![allow(clippy::needless_range_loop)]
+
+use glam::Vec3;
+use multiversion::multiversion;
+
+use crate::bvh::{Bvh, Hit, PreparedTriangle, Ray, SimdBox};
+
+/// Rays per packet.
+pub const LANES: usize = 16;
+
+/// One `f32` per lane.
+pub type Lanes = [f32; LANES];
+
+/// Sixteen rays in structure-of-arrays layout. A lane whose `t_max` is not positive (or NaN) is inactive:
+/// it visits nothing and hits nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayPacket {
+    /// Origins x, y, z, m.
+    pub origin: [Lanes; 3],
+    /// Directions x, y, z (not necessarily unit).
+    pub dir: [Lanes; 3],
+    /// Upper bound of the ray parameter per lane (in units of |dir|).
+    pub t_max: Lanes,
+}
+
+impl Default for RayPacket {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+impl RayPacket {
+    /// A packet with every lane inactive.
+    pub const EMPTY: RayPacket = RayPacket {
+        origin: [[0.0; LANES]; 3],
+        dir: [[1.0; LANES]; 3],
+        t_max: [-1.0; LANES],
+    };
+
+    /// Puts `ray` with bound `t_max` in `lane`.
+    #[inline(always)]
+    pub fn set(&mut self, lane: usize, ray: &Ray, t_max: f32) {
+        for axis in 0..3 {
+            self.origin[axis][lane] = ray.origin[axis];
+            self.dir[axis][lane] = ray.dir[axis];
+        }
+        self.t_max[lane] = t_max;
+    }
+
+    /// The ray in `lane`.
+    pub fn ray(&self, lane: usize) -> Ray {
+        Ray {
+            origin: Vec3::new(
+                self.origin[0][lane],
+                self.origin[1][lane],
+                self.origin[2][lane],
+            ),
+            dir: Vec3::new(self.dir[0][lane], self.dir[1][lane], self.dir[2][lane]),
+        }
+    }
+
+    /// Marks `lane` inactive.
+    pub fn clear(&mut self, lane: usize) {
+        self.t_max[lane] = -1.0;
+    }
+}
+
+/// The closest hits of a packet: per lane the ray parameter, the (reordered) triangle index — `u32::MAX`
+/// where the lane hit nothing — and the barycentrics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PacketHits {
+    /// Ray parameter t per lane.
+    pub t: Lanes,
+    /// Triangle index per lane, `u32::MAX` for none.
+    pub triangle: [u32; LANES],
+    /// Barycentric u per lane.
+    pub u: Lanes,
+    /// Barycentric v per lane.
+    pub v: Lanes,
+}
+
+impl PacketHits {
+    /// No hit in any lane.
+    pub const NONE: PacketHits = PacketHits {
+        t: [f32::INFINITY; LANES],
+        triangle: [u32::MAX; LANES],
+        u: [0.0; LANES],
+        v: [0.0; LANES],
+    };
+
+    /// The hit of `lane`, as [`Bvh::closest`] returns it.
+    pub fn get(&self, lane: usize) -> Option<Hit> {
+        (self.triangle[lane] != u32::MAX).then(|| Hit {
+            t: self.t[lane],
+            triangle: self.triangle[lane],
+            uv: (self.u[lane], self.v[lane]),
+        })
+    }
+}
+
+impl Bvh {
+    /// The closest hit of every active lane of `packet` in (0, t_max).
+    pub fn closest_packet(&self, packet: &RayPacket) -> PacketHits {
+        let mut hits = PacketHits::NONE;
+        closest_packet(self, packet, &mut hits);
+        hits
+    }
+
+    /// Per lane, whether anything but the lane's `ignore` triangle (reordered index; `u32::MAX` for
+    /// none) blocks its ray in (0, t_max). Inactive lanes answer `false`.
+    pub fn occluded_packet(&self, packet: &RayPacket, ignore: &[u32; LANES]) -> [bool; LANES] {
+        let mut blocked = [false; LANES];
+        occluded_packet(self, packet, ignore, &mut blocked);
+        blocked
+    }
+}
+
+/// `a < b ? a : b` — one `minps` (unlike `f32::min`, which must order NaNs).
+#[inline(always)]
+fn lesser(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// `a > b ? a : b` — one `maxps`.
+#[inline(always)]
+fn greater(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// The least lane, by a halving tree (vector shuffles rather than sixteen scalar steps).
+#[inline(always)]
+fn least(mut x: Lanes) -> f32 {
+    let mut width = LANES / 2;
+    while width > 0 {
+        for k in 0..width {
+            x[k] = lesser(x[k], x[k + width]);
+        }
+        width /= 2;
+    }
+    x[0]
+}
+
+/// The greatest lane, by a halving tree.
+#[inline(always)]
+fn greatest(mut x: Lanes) -> f32 {
+    let mut width = LANES / 2;
+    while width > 0 {
+        for k in 0..width {
+            x[k] = greater(x[k], x[k + width]);
+        }
+        width /= 2;
+    }
+    x[0]
+}
+
+/// The packet's rays with their reciprocal directions.
+struct Lanes3 {
+    origin: [Lanes; 3],
+    dir: [Lanes; 3],
+    inv: [Lanes; 3],
+}
+
+impl Lanes3 {
+    #[inline(always)]
+    fn of(packet: &RayPacket) -> Self {
+        let mut inv = [[0.0; LANES]; 3];
+        for axis in 0..3 {
+            for k in 0..LANES {
+                inv[axis][k] = 1.0 / packet.dir[axis][k];
+            }
+        }
+        Self {
+            origin: packet.origin,
+            dir: packet.dir,
+            inv,
+        }
+    }
+
+    /// The least entry distance into `b` over the lanes that meet it within (0, limit); +∞ if none.
+    /// Per lane the slab test of [`SimdBox::hit`].
+    #[inline(always)]
+    fn entry(&self, b: &SimdBox, limit: &Lanes) -> f32 {
+        let (lo, hi) = (b.min.to_array(), b.max.to_array());
+        let mut entry = [f32::INFINITY; LANES];
+        for k in 0..LANES {
+            let mut near = 0.0f32;
+            let mut far = limit[k];
+            let mut slab_near = f32::NEG_INFINITY;
+            let mut slab_far = f32::INFINITY;
+            for axis in 0..3 {
+                let t0 = (lo[axis] - self.origin[axis][k]) * self.inv[axis][k];
+                let t1 = (hi[axis] - self.origin[axis][k]) * self.inv[axis][k];
+                slab_near = greater(slab_near, lesser(t0, t1));
+                slab_far = lesser(slab_far, greater(t0, t1));
+            }
+            near = greater(near, slab_near);
+            far = lesser(far, slab_far);
+            entry[k] = if near <= far { near } else { f32::INFINITY };
+        }
+        least(entry)
+    }
+
+    /// Möller–Trumbore of triangle `index` against every lane, as [`PreparedTriangle::intersect`] does
+    /// per ray: which lanes hit it in (0, limit), and every lane's t, u and v.
+    #[inline(always)]
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // the negations keep the single-ray test's NaN cases
+    fn intersect(&self, tri: &PreparedTriangle, limit: &Lanes) -> ([bool; LANES], Lanes3Hit) {
+        let (v0, e1, e2) = (tri.v0.to_array(), tri.e1.to_array(), tri.e2.to_array());
+        let mut ok = [false; LANES];
+        let mut out = Lanes3Hit {
+            t: [0.0; LANES],
+            u: [0.0; LANES],
+            v: [0.0; LANES],
+        };
+        for k in 0..LANES {
+            let (dx, dy, dz) = (self.dir[0][k], self.dir[1][k], self.dir[2][k]);
+            let px = dy * e2[2] - dz * e2[1];
+            let py = dz * e2[0] - dx * e2[2];
+            let pz = dx * e2[1] - dy * e2[0];
+            let det = e1[0] * px + e1[1] * py + e1[2] * pz;
+            let inv = 1.0 / det;
+            let sx = self.origin[0][k] - v0[0];
+            let sy = self.origin[1][k] - v0[1];
+            let sz = self.origin[2][k] - v0[2];
+            let u = (sx * px + sy * py + sz * pz) * inv;
+            let qx = sy * e1[2] - sz * e1[1];
+            let qy = sz * e1[0] - sx * e1[2];
+            let qz = sx * e1[1] - sy * e1[0];
+            let v = (dx * qx + dy * qy + dz * qz) * inv;
+            let t = (e2[0] * qx + e2[1] * qy + e2[2] * qz) * inv;
+            // The single-ray test's rejections, negated the same way (so NaNs fall out alike).
+            ok[k] = !(det.abs() < 1e-12)
+                & (0.0..=1.0).contains(&u)
+                & !(v < 0.0)
+                & !(u + v > 1.0)
+                & (t > 0.0)
+                & (t < limit[k]);
+            out.t[k] = t;
+            out.u[k] = u;
+            out.v[k] = v;
+        }
+        (ok, out)
+    }
+}
+
+/// t, u, v of one triangle per lane.
+struct Lanes3Hit {
+    t: Lanes,
+    u: Lanes,
+    v: Lanes,
+}
+
+/// Lanes that take part: t_max > 0 keeps its bound, the rest get −1 (no box or triangle passes).
+#[inline(always)]
+fn initial_limits(packet: &RayPacket) -> Lanes {
+    let mut limit = [0.0; LANES];
+    for k in 0..LANES {
+        let t = packet.t_max[k];
+        limit[k] = if t > 0.0 { t } else { -1.0 };
+    }
+    limit
+}
+
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
+    if bvh.triangles.is_empty() {
+        return;
+    }
+    let rays = Lanes3::of(packet);
+    let mut limit = initial_limits(packet);
+    let mut reach = greatest(limit);
+    if !rays.entry(&bvh.boxes[0], &limit).is_finite() {
+        return;
+    }
+    // Far children wait with the least entry distance of their lanes.
+    let mut stack = [(0u32, 0f32); 64];
+    let mut top = 0usize;
+    let mut node = 0u32;
+    loop {
+        let n = &bvh.nodes[node as usize];
+        if n.count > 0 {
+            for i in n.first..n.first + n.count {
+                let (ok, found) = rays.intersect(&bvh.prepared[i as usize], &limit);
+                for k in 0..LANES {
+                    if ok[k] {
+                        limit[k] = found.t[k];
+                        hits.t[k] = found.t[k];
+                        hits.u[k] = found.u[k];
+                        hits.v[k] = found.v[k];
+                        hits.triangle[k] = i;
+                    }
+                }
+            }
+            reach = greatest(limit);
+        } else {
+            let (l, r) = (node + 1, n.first);
+            let a = rays.entry(&bvh.boxes[l as usize], &limit);
+            let b = rays.entry(&bvh.boxes[r as usize], &limit);
+            match (a.is_finite(), b.is_finite()) {
+                (true, true) => {
+                    let (near, far) = if a <= b { (l, (r, b)) } else { (r, (l, a)) };
+                    stack[top] = far;
+                    top += 1;
+                    node = near;
+                    continue;
+                }
+                (true, false) => {
+                    node = l;
+                    continue;
+                }
+                (false, true) => {
+                    node = r;
+                    continue;
+                }
+                (false, false) => {}
+            }
+        }
+        // Pop the next far child that some lane may still reach.
+        loop {
+            if top == 0 {
+                return;
+            }
+            top -= 1;
+            let (candidate, entry) = stack[top];
+            if entry <= reach {
+                node = candidate;
+                break;
+            }
+        }
+    }
+}
+
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn occluded_packet(
+    bvh: &Bvh,
+    packet: &RayPacket,
+    ignore: &[u32; LANES],
+    blocked: &mut [bool; LANES],
+) {
+    if bvh.triangles.is_empty() {
+        return;
+    }
+    let rays = Lanes3::of(packet);
+    // A lane drops out (limit −1) once something blocks it.
+    let mut limit = initial_limits(packet);
+    let mut stack = [0u32; 64];
+    let mut top = 1usize;
+    while top > 0 {
+        top -= 1;
+        let node = stack[top];
+        if !rays.entry(&bvh.boxes[node as usize], &limit).is_finite() {
+            continue;
+        }
+        let n = &bvh.nodes[node as usize];
+        if n.count > 0 {
+            for i in n.first..n.first + n.count {
+                let (ok, _) = rays.intersect(&bvh.prepared[i as usize], &limit);
+                for k in 0..LANES {
+                    if ok[k] & (i != ignore[k]) {
+                        blocked[k] = true;
+                        limit[k] = -1.0;
+                    }
+                }
+            }
+            if greatest(limit) < 0.0 {
+                return;
+            }
+        } else {
+            stack[top] = node + 1;
+            stack[top + 1] = n.first;
+            top += 2;
+        }
+    }
+}
