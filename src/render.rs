@@ -54,8 +54,42 @@ impl HdrImage {
 pub struct Renderer {
     /// The acceleration structure.
     pub bvh: Bvh,
-    /// The scene (materials, lights, sky, camera).
+    /// The scene (materials, lights, sky, camera). Its lights are prepared by [`Renderer::new`]: build a
+    /// new renderer to change them.
     pub scene: Scene,
+    /// The lights with their per-light constants worked out once.
+    lights: Vec<PreparedLight>,
+}
+
+/// A light's constants, worked out once per renderer rather than per shading point: the same values
+/// [`Renderer::radiance`] would compute each time.
+#[derive(Clone, Copy, Debug)]
+struct PreparedLight {
+    /// Position, m.
+    position: Vec3,
+    /// Luminous intensity on the axis, cd.
+    intensity_cd: f32,
+    /// Colour scaled to luminance 1.
+    colour: Vec3,
+    /// Spot lights: unit axis and the cosines of the cone's outer and inner (80 %) half-angles.
+    spot: Option<(Vec3, f32, f32)>,
+}
+
+impl PreparedLight {
+    fn of(light: &crate::scene::Light) -> Self {
+        Self {
+            position: Vec3::from(light.position),
+            intensity_cd: light.intensity_cd,
+            colour: unit_luminance(light.colour),
+            spot: (light.kind == LightKind::Spot).then(|| {
+                (
+                    Vec3::from(light.direction).normalize_or_zero(),
+                    light.cone_deg.to_radians().cos(),
+                    (0.8 * light.cone_deg).to_radians().cos(),
+                )
+            }),
+        }
+    }
 }
 
 /// Side of the square pixel tiles whose samples are cast as packets: a tile's records (pixel-major, then
@@ -77,7 +111,8 @@ impl Renderer {
     /// Builds the BVH for `scene`.
     pub fn new(scene: Scene) -> Self {
         let bvh = Bvh::build(scene.triangles.clone());
-        Self { bvh, scene }
+        let lights = scene.lights.iter().map(PreparedLight::of).collect();
+        Self { bvh, scene, lights }
     }
 
     /// The sky's radiance, cd/m² per channel.
@@ -113,8 +148,8 @@ impl Renderer {
 
     /// Light `light`'s direct term at `surface` if it is lit there (facing, inside a spot's cone): the
     /// shadow ray (t in (0, 1) reaches the light) and the reflected radiance, cd/m² per channel.
-    fn light_term(&self, light: &crate::scene::Light, surface: &Surface) -> Option<(Ray, Vec3)> {
-        let to = Vec3::from(light.position) - surface.origin;
+    fn light_term(&self, light: &PreparedLight, surface: &Surface) -> Option<(Ray, Vec3)> {
+        let to = light.position - surface.origin;
         let r2 = to.length_squared();
         if r2 <= 0.0 {
             return None;
@@ -125,13 +160,8 @@ impl Renderer {
             return None;
         }
         let mut intensity = light.intensity_cd;
-        if light.kind == LightKind::Spot {
-            let axis = Vec3::from(light.direction).normalize_or_zero();
+        if let Some((axis, outer, inner)) = light.spot {
             let c = (-omega).dot(axis);
-            let (outer, inner) = (
-                light.cone_deg.to_radians().cos(),
-                (0.8 * light.cone_deg).to_radians().cos(),
-            );
             let x = ((c - outer) / (inner - outer)).clamp(0.0, 1.0);
             intensity *= x * x * (3.0 - 2.0 * x);
             if intensity <= 0.0 {
@@ -144,7 +174,7 @@ impl Renderer {
                 origin: surface.origin,
                 dir: to,
             },
-            surface.kd / std::f32::consts::PI * illuminance * unit_luminance(light.colour),
+            surface.kd / std::f32::consts::PI * illuminance * light.colour,
         ))
     }
 
@@ -159,7 +189,7 @@ impl Renderer {
         let Some(surface) = surface else {
             return l;
         };
-        for light in &self.scene.lights {
+        for light in &self.lights {
             if let Some((shadow, term)) = self.light_term(light, &surface)
                 && !self.bvh.occluded(&shadow, 1.0, hit.triangle)
             {
@@ -190,7 +220,7 @@ impl Renderer {
             return;
         }
         let mut terms = [Vec3::ZERO; LANES];
-        for light in &self.scene.lights {
+        for light in &self.lights {
             let mut shadows = RayPacket::EMPTY;
             let mut any = false;
             for (k, surface) in surfaces.iter().enumerate() {
