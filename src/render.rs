@@ -71,7 +71,8 @@ struct PreparedLight {
     intensity_cd: f32,
     /// Colour scaled to luminance 1.
     colour: Vec3,
-    /// Spot lights: unit axis and the cosines of the cone's outer and inner (80 %) half-angles.
+    /// Spot lights: unit axis, the cosine of the cone's half-angle and 1 / (cos of 80 % of it − that
+    /// cosine), the smooth fall-off's span.
     spot: Option<(Vec3, f32, f32)>,
 }
 
@@ -82,10 +83,12 @@ impl PreparedLight {
             intensity_cd: light.intensity_cd,
             colour: unit_luminance(light.colour),
             spot: (light.kind == LightKind::Spot).then(|| {
+                let outer = light.cone_deg.to_radians().cos();
+                let inner = (0.8 * light.cone_deg).to_radians().cos();
                 (
                     Vec3::from(light.direction).normalize_or_zero(),
-                    light.cone_deg.to_radians().cos(),
-                    (0.8 * light.cone_deg).to_radians().cos(),
+                    outer,
+                    1.0 / (inner - outer),
                 )
             }),
         }
@@ -99,8 +102,8 @@ pub const TILE: usize = 4;
 
 /// A reflecting surface point: what its light terms need.
 struct Surface {
-    /// Diffuse albedo.
-    kd: Vec3,
+    /// Diffuse albedo over π (the Lambertian BRDF).
+    kd_over_pi: Vec3,
     /// Normal facing the ray.
     n: Vec3,
     /// Shadow-ray origin, a relative epsilon off the surface.
@@ -139,43 +142,11 @@ impl Renderer {
         (
             l,
             Some(Surface {
-                kd: material.kd,
+                kd_over_pi: material.kd * std::f32::consts::FRAC_1_PI,
                 n,
                 origin,
             }),
         )
-    }
-
-    /// Light `light`'s direct term at `surface` if it is lit there (facing, inside a spot's cone): the
-    /// shadow ray (t in (0, 1) reaches the light) and the reflected radiance, cd/m² per channel.
-    fn light_term(&self, light: &PreparedLight, surface: &Surface) -> Option<(Ray, Vec3)> {
-        let to = light.position - surface.origin;
-        let r2 = to.length_squared();
-        if r2 <= 0.0 {
-            return None;
-        }
-        let omega = to / r2.sqrt();
-        let cos = surface.n.dot(omega);
-        if cos <= 0.0 {
-            return None;
-        }
-        let mut intensity = light.intensity_cd;
-        if let Some((axis, outer, inner)) = light.spot {
-            let c = (-omega).dot(axis);
-            let x = ((c - outer) / (inner - outer)).clamp(0.0, 1.0);
-            intensity *= x * x * (3.0 - 2.0 * x);
-            if intensity <= 0.0 {
-                return None;
-            }
-        }
-        let illuminance = intensity * cos / r2;
-        Some((
-            Ray {
-                origin: surface.origin,
-                dir: to,
-            },
-            surface.kd / std::f32::consts::PI * illuminance * light.colour,
-        ))
     }
 
     /// Radiance along `ray`, cd/m² per channel: one ray at a time, the oracle of [`Renderer::render`]'s
@@ -190,9 +161,12 @@ impl Renderer {
             return l;
         };
         for light in &self.lights {
-            if let Some((shadow, term)) = self.light_term(light, &surface)
-                && !self.bvh.occluded(&shadow, 1.0, hit.triangle)
-            {
+            let (lit, to, term) = light_term(light, &surface);
+            let shadow = Ray {
+                origin: surface.origin,
+                dir: to,
+            };
+            if lit && !self.bvh.occluded(&shadow, 1.0, hit.triangle) {
                 l += term;
             }
         }
@@ -205,40 +179,32 @@ impl Renderer {
     pub fn radiance_packet(&self, packet: &RayPacket, out: &mut [Vec3; LANES]) {
         let sky = self.sky();
         let hits = self.bvh.closest_packet(packet);
-        let mut surfaces: [Option<Surface>; LANES] = std::array::from_fn(|_| None);
+        let mut surfaces = SurfaceLanes::default();
         for k in (0..LANES).filter(|&k| packet.t_max[k] > 0.0) {
             out[k] = match hits.get(k) {
                 None => sky,
                 Some(hit) => {
                     let (l, surface) = self.surface(&packet.ray(k), &hit, sky);
-                    surfaces[k] = surface;
+                    if let Some(surface) = surface {
+                        surfaces.set(k, &surface);
+                    }
                     l
                 }
             };
         }
-        if surfaces.iter().all(Option::is_none) {
+        if !surfaces.active.contains(&true) {
             return;
         }
-        let mut terms = [Vec3::ZERO; LANES];
+        let mut terms = [[0f32; LANES]; 3];
+        let mut shadows = RayPacket::EMPTY;
         for light in &self.lights {
-            let mut shadows = RayPacket::EMPTY;
-            let mut any = false;
-            for (k, surface) in surfaces.iter().enumerate() {
-                if let Some(surface) = surface
-                    && let Some((ray, term)) = self.light_term(light, surface)
-                {
-                    shadows.set(k, &ray, 1.0);
-                    terms[k] = term;
-                    any = true;
-                }
-            }
-            if !any {
+            if !light_lanes(light, &surfaces, &mut shadows, &mut terms) {
                 continue;
             }
             let blocked = self.bvh.occluded_packet(&shadows, &hits.triangle);
             for k in 0..LANES {
                 if shadows.t_max[k] > 0.0 && !blocked[k] {
-                    out[k] += terms[k];
+                    out[k] += Vec3::new(terms[0][k], terms[1][k], terms[2][k]);
                 }
             }
         }
@@ -280,6 +246,93 @@ impl Renderer {
                 }
             });
     }
+}
+
+/// Light `light`'s direct term at `surface`: whether it is lit there (the light is not at the point, the
+/// surface faces it, it lies inside a spot's cone), the shadow ray's direction (t in (0, 1) reaches the
+/// light) and the reflected radiance, cd/m² per channel. Without early returns, so that
+/// [`light_lanes`]' loop over a packet's lanes vectorises; the negated tests keep NaNs out of `lit` as the
+/// early returns did.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn light_term(light: &PreparedLight, surface: &Surface) -> (bool, Vec3, Vec3) {
+    let to = light.position - surface.origin;
+    let r2 = to.length_squared();
+    // One square root and one division per light and point (the lane loop's cost); the rest multiplies.
+    let inv_r = 1.0 / r2.sqrt();
+    let omega = to * inv_r;
+    let cos = surface.n.dot(omega);
+    let mut lit = !(r2 <= 0.0) & !(cos <= 0.0);
+    let mut intensity = light.intensity_cd;
+    if let Some((axis, outer, inv_span)) = light.spot {
+        let c = (-omega).dot(axis);
+        let x = ((c - outer) * inv_span).clamp(0.0, 1.0);
+        intensity *= x * x * (3.0 - 2.0 * x);
+        lit &= !(intensity <= 0.0);
+    }
+    let illuminance = intensity * cos * (inv_r * inv_r);
+    (lit, to, surface.kd_over_pi * illuminance * light.colour)
+}
+
+/// A packet's reflecting surface points, lane by lane (structure of arrays).
+#[derive(Clone, Copy, Default)]
+struct SurfaceLanes {
+    /// Lanes that hold a surface.
+    active: [bool; LANES],
+    /// Albedo over π, x, y, z.
+    kd_over_pi: [[f32; LANES]; 3],
+    /// Normal facing the ray, x, y, z.
+    n: [[f32; LANES]; 3],
+    /// Shadow-ray origin, x, y, z.
+    origin: [[f32; LANES]; 3],
+}
+
+impl SurfaceLanes {
+    fn set(&mut self, k: usize, surface: &Surface) {
+        self.active[k] = true;
+        for axis in 0..3 {
+            self.kd_over_pi[axis][k] = surface.kd_over_pi[axis];
+            self.n[axis][k] = surface.n[axis];
+            self.origin[axis][k] = surface.origin[axis];
+        }
+    }
+
+    #[inline(always)]
+    fn get(&self, k: usize) -> Surface {
+        let at = |v: &[[f32; LANES]; 3]| Vec3::new(v[0][k], v[1][k], v[2][k]);
+        Surface {
+            kd_over_pi: at(&self.kd_over_pi),
+            n: at(&self.n),
+            origin: at(&self.origin),
+        }
+    }
+}
+
+/// [`light_term`] for every lane of `surfaces`: the lit lanes' shadow rays into `shadows` (the others
+/// inactive) and their terms into `terms`; whether any lane is lit.
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn light_lanes(
+    light: &PreparedLight,
+    surfaces: &SurfaceLanes,
+    shadows: &mut RayPacket,
+    terms: &mut [[f32; LANES]; 3],
+) -> bool {
+    let mut any = false;
+    for k in 0..LANES {
+        let surface = surfaces.get(k);
+        let (lit, to, term) = light_term(light, &surface);
+        let lit = lit & surfaces.active[k];
+        let ray = Ray {
+            origin: surface.origin,
+            dir: to,
+        };
+        shadows.set(k, &ray, if lit { 1.0 } else { -1.0 });
+        for axis in 0..3 {
+            terms[axis][k] = term[axis];
+        }
+        any |= lit;
+    }
+    any
 }
 
 /// Where sample `s` of pixel (x, y) of a `width`-pixel-wide view looks: continuous pixel coordinates and a
