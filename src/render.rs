@@ -310,6 +310,7 @@ impl SurfaceLanes {
 
 /// [`light_term`] for every lane of `surfaces`: the lit lanes' shadow rays into `shadows` (the others
 /// inactive) and their terms into `terms`; whether any lane is lit.
+#[allow(clippy::needless_range_loop)] // lane loops index several arrays: the vectoriser's shape
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
 fn light_lanes(
     light: &PreparedLight,
