@@ -22,7 +22,9 @@
 //! ```
 
 // No unsafe code, but for one module: the AVX-512 and AVX2 builds of the chromatic loops (chromatic::simd),
-// behind CPU checks, whose gathers are the measured hot path of the spectral stage.
+// behind CPU checks, whose gathers are the measured hot path of the spectral stage. The ray packets' and
+// ray generation's builds (packet, render) are plain safe lane loops; the `multiversion` crate's macro
+// compiles them per CPU feature set and makes the checked calls.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 

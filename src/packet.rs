@@ -146,19 +146,6 @@ fn greater(a: f32, b: f32) -> f32 {
     if a > b { a } else { b }
 }
 
-/// The least lane, by a halving tree (vector shuffles rather than sixteen scalar steps).
-#[inline(always)]
-fn least(mut x: Lanes) -> f32 {
-    let mut width = LANES / 2;
-    while width > 0 {
-        for k in 0..width {
-            x[k] = lesser(x[k], x[k + width]);
-        }
-        width /= 2;
-    }
-    x[0]
-}
-
 /// The greatest lane, by a halving tree.
 #[inline(always)]
 fn greatest(mut x: Lanes) -> f32 {
@@ -195,15 +182,13 @@ impl Lanes3 {
         }
     }
 
-    /// The least entry distance into `b` over the lanes that meet it within (0, limit); +∞ if none.
-    /// Per lane the slab test of [`SimdBox::hit`].
+    /// Whether any lane meets `b` within (0, limit): per lane the slab test of [`SimdBox::hit`], joined
+    /// by an OR (a mask test, no reduction of distances).
     #[inline(always)]
-    fn entry(&self, b: &SimdBox, limit: &Lanes) -> f32 {
+    fn meets(&self, b: &SimdBox, limit: &Lanes) -> bool {
         let (lo, hi) = (b.min.to_array(), b.max.to_array());
-        let mut entry = [f32::INFINITY; LANES];
+        let mut any = 0u32;
         for k in 0..LANES {
-            let mut near = 0.0f32;
-            let mut far = limit[k];
             let mut slab_near = f32::NEG_INFINITY;
             let mut slab_far = f32::INFINITY;
             for axis in 0..3 {
@@ -212,11 +197,11 @@ impl Lanes3 {
                 slab_near = greater(slab_near, lesser(t0, t1));
                 slab_far = lesser(slab_far, greater(t0, t1));
             }
-            near = greater(near, slab_near);
-            far = lesser(far, slab_far);
-            entry[k] = if near <= far { near } else { f32::INFINITY };
+            let near = greater(0.0, slab_near);
+            let far = lesser(limit[k], slab_far);
+            any |= u32::from(near <= far);
         }
-        least(entry)
+        any != 0
     }
 
     /// Möller–Trumbore of triangle `index` against every lane, as [`PreparedTriangle::intersect`] does
@@ -280,6 +265,24 @@ fn initial_limits(packet: &RayPacket) -> Lanes {
     limit
 }
 
+/// The packet's direction sum over its active lanes: the axis along which children are ordered.
+#[inline(always)]
+fn mean_direction(packet: &RayPacket) -> glam::Vec3A {
+    let mut sum = [0f32; 3];
+    for axis in 0..3 {
+        for k in 0..LANES {
+            if packet.t_max[k] > 0.0 {
+                sum[axis] += packet.dir[axis][k];
+            }
+        }
+    }
+    glam::Vec3A::from(sum)
+}
+
+/// Closest hits: nodes wait on a stack and are box-tested against every lane's current limit when they
+/// come off it (so a subtree behind all lanes' hits is skipped); inner nodes push their farther child
+/// first — the one whose centre lies further along the packet's mean direction — so the nearer is
+/// visited first.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
 fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
     if bvh.triangles.is_empty() {
@@ -287,15 +290,15 @@ fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
     }
     let rays = Lanes3::of(packet);
     let mut limit = initial_limits(packet);
-    let mut reach = greatest(limit);
-    if !rays.entry(&bvh.boxes[0], &limit).is_finite() {
-        return;
-    }
-    // Far children wait with the least entry distance of their lanes.
-    let mut stack = [(0u32, 0f32); 64];
-    let mut top = 0usize;
-    let mut node = 0u32;
-    loop {
+    let towards = mean_direction(packet);
+    let mut stack = [0u32; 64];
+    let mut top = 1usize;
+    while top > 0 {
+        top -= 1;
+        let node = stack[top];
+        if !rays.meets(&bvh.boxes[node as usize], &limit) {
+            continue;
+        }
         let n = &bvh.nodes[node as usize];
         if n.count > 0 {
             for i in n.first..n.first + n.count {
@@ -310,41 +313,15 @@ fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
                     }
                 }
             }
-            reach = greatest(limit);
         } else {
             let (l, r) = (node + 1, n.first);
-            let a = rays.entry(&bvh.boxes[l as usize], &limit);
-            let b = rays.entry(&bvh.boxes[r as usize], &limit);
-            match (a.is_finite(), b.is_finite()) {
-                (true, true) => {
-                    let (near, far) = if a <= b { (l, (r, b)) } else { (r, (l, a)) };
-                    stack[top] = far;
-                    top += 1;
-                    node = near;
-                    continue;
-                }
-                (true, false) => {
-                    node = l;
-                    continue;
-                }
-                (false, true) => {
-                    node = r;
-                    continue;
-                }
-                (false, false) => {}
-            }
-        }
-        // Pop the next far child that some lane may still reach.
-        loop {
-            if top == 0 {
-                return;
-            }
-            top -= 1;
-            let (candidate, entry) = stack[top];
-            if entry <= reach {
-                node = candidate;
-                break;
-            }
+            let (bl, br) = (&bvh.boxes[l as usize], &bvh.boxes[r as usize]);
+            // Twice the centres' difference, along the packet's direction: > 0 when l lies beyond r.
+            let l_beyond = ((bl.min + bl.max) - (br.min + br.max)).dot(towards) > 0.0;
+            let (near, far) = if l_beyond { (r, l) } else { (l, r) };
+            stack[top] = far;
+            stack[top + 1] = near;
+            top += 2;
         }
     }
 }
@@ -367,7 +344,7 @@ fn occluded_packet(
     while top > 0 {
         top -= 1;
         let node = stack[top];
-        if !rays.entry(&bvh.boxes[node as usize], &limit).is_finite() {
+        if !rays.meets(&bvh.boxes[node as usize], &limit) {
             continue;
         }
         let n = &bvh.nodes[node as usize];
