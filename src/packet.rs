@@ -197,14 +197,15 @@ impl Lanes3 {
                 slab_near = greater(slab_near, lesser(t0, t1));
                 slab_far = lesser(slab_far, greater(t0, t1));
             }
-            let near = greater(0.0, slab_near);
-            let far = lesser(limit[k], slab_far);
+            // As `f32::max(0.0)` and `f32::min(t_max)` there, a NaN slab gives way to 0 and the limit.
+            let near = greater(slab_near, 0.0);
+            let far = lesser(slab_far, limit[k]);
             any |= u32::from(near <= far);
         }
         any != 0
     }
 
-    /// Möller–Trumbore of triangle `index` against every lane, as [`PreparedTriangle::intersect`] does
+    /// Möller–Trumbore of `tri` against every lane, as [`PreparedTriangle::intersect`] does
     /// per ray: which lanes hit it in (0, limit), and every lane's t, u and v.
     #[inline(always)]
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // the negations keep the single-ray test's NaN cases
@@ -279,45 +280,39 @@ fn mean_direction(packet: &RayPacket) -> glam::Vec3A {
     glam::Vec3A::from(sum)
 }
 
-/// Closest hits: nodes wait on a stack and are box-tested against every lane's current limit when they
-/// come off it (so a subtree behind all lanes' hits is skipped); inner nodes push their farther child
-/// first — the one whose centre lies further along the packet's mean direction — so the nearer is
-/// visited first.
-#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
-fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
-    if bvh.triangles.is_empty() {
-        return;
-    }
-    let rays = Lanes3::of(packet);
-    let mut limit = initial_limits(packet);
-    let towards = mean_direction(packet);
+/// The traversal both queries share: nodes wait on a stack and are box-tested against every lane's
+/// current limit when they come off it (so a subtree behind all lanes' limits is skipped); `leaf` gets
+/// each leaf's triangle range and the limits to update, and ends the walk by returning `true`. With
+/// `towards`, inner nodes push their farther child first — the one whose centre lies further along that
+/// direction — so the nearer one is visited first.
+#[inline(always)]
+fn traverse(
+    bvh: &Bvh,
+    rays: &Lanes3,
+    limit: &mut Lanes,
+    towards: Option<glam::Vec3A>,
+    mut leaf: impl FnMut(std::ops::Range<u32>, &mut Lanes) -> bool,
+) {
     let mut stack = [0u32; 64];
     let mut top = 1usize;
     while top > 0 {
         top -= 1;
         let node = stack[top];
-        if !rays.meets(&bvh.boxes[node as usize], &limit) {
+        if !rays.meets(&bvh.boxes[node as usize], limit) {
             continue;
         }
         let n = &bvh.nodes[node as usize];
         if n.count > 0 {
-            for i in n.first..n.first + n.count {
-                let (ok, found) = rays.intersect(&bvh.prepared[i as usize], &limit);
-                for k in 0..LANES {
-                    if ok[k] {
-                        limit[k] = found.t[k];
-                        hits.t[k] = found.t[k];
-                        hits.u[k] = found.u[k];
-                        hits.v[k] = found.v[k];
-                        hits.triangle[k] = i;
-                    }
-                }
+            if leaf(n.first..n.first + n.count, limit) {
+                return;
             }
         } else {
             let (l, r) = (node + 1, n.first);
-            let (bl, br) = (&bvh.boxes[l as usize], &bvh.boxes[r as usize]);
-            // Twice the centres' difference, along the packet's direction: > 0 when l lies beyond r.
-            let l_beyond = ((bl.min + bl.max) - (br.min + br.max)).dot(towards) > 0.0;
+            // Twice the centres' difference, along the direction: > 0 when l lies beyond r.
+            let l_beyond = towards.is_some_and(|d| {
+                let (bl, br) = (&bvh.boxes[l as usize], &bvh.boxes[r as usize]);
+                ((bl.min + bl.max) - (br.min + br.max)).dot(d) > 0.0
+            });
             let (near, far) = if l_beyond { (r, l) } else { (l, r) };
             stack[top] = far;
             stack[top + 1] = near;
@@ -326,6 +321,36 @@ fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
     }
 }
 
+/// Closest hits, nearer children first along the packet's mean direction.
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn closest_packet(bvh: &Bvh, packet: &RayPacket, hits: &mut PacketHits) {
+    if bvh.triangles.is_empty() {
+        return;
+    }
+    let rays = Lanes3::of(packet);
+    let mut limit = initial_limits(packet);
+    let towards = mean_direction(packet);
+    traverse(bvh, &rays, &mut limit, Some(towards), |triangles, limit| {
+        for i in triangles {
+            let (ok, found) = rays.intersect(&bvh.prepared[i as usize], limit);
+            for k in 0..LANES {
+                if ok[k] {
+                    limit[k] = found.t[k];
+                    hits.t[k] = found.t[k];
+                    hits.u[k] = found.u[k];
+                    hits.v[k] = found.v[k];
+                    hits.triangle[k] = i;
+                }
+            }
+        }
+        false
+    });
+}
+
+/// Any hits: a lane drops out (limit −1) once something blocks it, and the walk ends when all have.
+/// Children go in tree order: ordering them as `closest_packet` does cost 30 % more instructions here
+/// (callgrind, the demo street's shadow rays: 1.04 G against 0.80 G), the order buying an any-hit query
+/// nothing it pays for.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
 fn occluded_packet(
     bvh: &Bvh,
@@ -337,34 +362,17 @@ fn occluded_packet(
         return;
     }
     let rays = Lanes3::of(packet);
-    // A lane drops out (limit −1) once something blocks it.
     let mut limit = initial_limits(packet);
-    let mut stack = [0u32; 64];
-    let mut top = 1usize;
-    while top > 0 {
-        top -= 1;
-        let node = stack[top];
-        if !rays.meets(&bvh.boxes[node as usize], &limit) {
-            continue;
-        }
-        let n = &bvh.nodes[node as usize];
-        if n.count > 0 {
-            for i in n.first..n.first + n.count {
-                let (ok, _) = rays.intersect(&bvh.prepared[i as usize], &limit);
-                for k in 0..LANES {
-                    if ok[k] & (i != ignore[k]) {
-                        blocked[k] = true;
-                        limit[k] = -1.0;
-                    }
+    traverse(bvh, &rays, &mut limit, None, |triangles, limit| {
+        for i in triangles {
+            let (ok, _) = rays.intersect(&bvh.prepared[i as usize], limit);
+            for k in 0..LANES {
+                if ok[k] & (i != ignore[k]) {
+                    blocked[k] = true;
+                    limit[k] = -1.0;
                 }
             }
-            if greatest(limit) < 0.0 {
-                return;
-            }
-        } else {
-            stack[top] = node + 1;
-            stack[top + 1] = n.first;
-            top += 2;
         }
-    }
+        greatest(*limit) < 0.0
+    });
 }

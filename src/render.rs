@@ -7,6 +7,11 @@
 //! shadow ray for the visibility V. A miss sees the sky. Spots fall off smoothly between 80 % and 100 % of
 //! their cone angle. Each pixel averages its samples; sample positions come from a hash of (seed, frame,
 //! pixel, sample), so the image does not depend on the thread count.
+//!
+//! Rays go as packets of 16 ([`crate::packet`]): the samples of 4 × 4 pixel tiles fill them in order, and
+//! each light's shadow rays from a packet's hit points go as one packet. The light terms of a packet's
+//! points are one vectorised lane loop. [`Renderer::radiance`] is the one-ray-at-a-time oracle: a
+//! rendered pixel equals the mean of its samples' `radiance`, bit for bit (tested).
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -61,8 +66,7 @@ pub struct Renderer {
     lights: Vec<PreparedLight>,
 }
 
-/// A light's constants, worked out once per renderer rather than per shading point: the same values
-/// [`Renderer::radiance`] would compute each time.
+/// A light's constants, worked out once per renderer rather than per shading point.
 #[derive(Clone, Copy, Debug)]
 struct PreparedLight {
     /// Position, m.
@@ -450,8 +454,8 @@ pub fn tile_packets(
 }
 
 /// The rays of `records`' first `lanes` lanes (the rest inactive), lane by lane as [`sample_position`]
-/// and [`CameraView::ray`] make them; the per-view branches are outside the lane loops, which the compiler
-/// vectorises (for AVX-512 or AVX2 where the CPU has them).
+/// and [`CameraView::ray`] make them; the per-view choices (samples, aperture) are the same for every
+/// lane, so the compiler vectorises the lane loops (for AVX-512 or AVX2 where the CPU has them).
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
 fn fill_packet(
     view: &CameraView,
@@ -463,7 +467,7 @@ fn fill_packet(
 ) {
     let samples = view.samples.max(1);
     let (mut px, mut py) = ([0f32; LANES], [0f32; LANES]);
-    let (mut lu, mut lv) = ([0f32; LANES], [0f32; LANES]);
+    let (mut disc_x, mut disc_y) = ([0f32; LANES], [0f32; LANES]);
     if samples <= 1 {
         for k in 0..LANES {
             px[k] = records.x[k] as f32 + 0.5;
@@ -482,7 +486,7 @@ fn fill_packet(
                 (records.cell_x[k], records.cell_y[k]),
                 strata,
             );
-            (px[k], py[k], lu[k], lv[k]) = (x, y, u, v);
+            (px[k], py[k], disc_x[k], disc_y[k]) = (x, y, u, v);
         }
     }
     let radius = view.lens_radius_m();
@@ -494,7 +498,7 @@ fn fill_packet(
                 dir,
             }
         } else {
-            view.lens_ray(dir, (lu[k], lv[k]), radius)
+            view.lens_ray(dir, (disc_x[k], disc_y[k]), radius)
         };
         packet.set(k, &ray, if k < lanes { f32::INFINITY } else { -1.0 });
     }
