@@ -59,9 +59,9 @@ impl HdrImage {
 pub struct Renderer {
     /// The acceleration structure.
     pub bvh: Bvh,
-    /// The scene (materials, lights, sky, camera). Its lights are prepared by [`Renderer::new`]: build a
-    /// new renderer to change them.
-    pub scene: Scene,
+    /// The scene (materials, lights, sky, camera), fixed at [`Renderer::new`] (the BVH and the prepared
+    /// lights derive from it): read it with [`Renderer::scene`].
+    scene: Scene,
     /// The lights with their per-light constants worked out once.
     lights: Vec<PreparedLight>,
 }
@@ -120,6 +120,11 @@ impl Renderer {
         let bvh = Bvh::build(scene.triangles.clone());
         let lights = scene.lights.iter().map(PreparedLight::of).collect();
         Self { bvh, scene, lights }
+    }
+
+    /// The scene this renderer was built for.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
     }
 
     /// The sky's radiance, cd/m² per channel.

@@ -287,7 +287,7 @@ pub fn glare_series(
                 crate::memory::estimate_bytes(&config, Some((w, h, margin)), scene.triangles.len());
             crate::memory::check_fits(estimate, "render")?;
             let renderer = Renderer::new(*scene);
-            let camera = renderer.scene.camera.clone();
+            let camera = renderer.scene().camera.clone();
             if camera.eye_mode {
                 // Start adapted to the scene's frame-0 field.
                 let view = crate::camera::CameraView::at(&camera, 0.0, Some(0.0), None);
@@ -462,8 +462,8 @@ pub fn glare_series(
     }
     if let Some(t) = sim.world.get_resource::<RenderTarget>() {
         extra["camera"] =
-            serde_json::to_value(&t.renderer.scene.camera).expect("camera serialises");
-        extra["triangles"] = serde_json::json!(t.renderer.scene.triangles.len());
+            serde_json::to_value(&t.renderer.scene().camera).expect("camera serialises");
+        extra["triangles"] = serde_json::json!(t.renderer.scene().triangles.len());
         extra["frames_ray_cast"] = serde_json::json!(t.renders);
     }
     let (mut paths, rows) = write_run_files(out, "render", &config, frames, log, extra)?;

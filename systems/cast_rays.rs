@@ -21,7 +21,7 @@ pub fn frame_view(
     geometry: &EyeGeometry,
     pupil_mm: f64,
 ) -> CameraView {
-    let camera = &target.renderer.scene.camera;
+    let camera = &target.renderer.scene().camera;
     let (aperture, constant) = if camera.eye_mode {
         (Some(pupil_mm as f32), Some(geometry.pupil_retina_mm as f32))
     } else {

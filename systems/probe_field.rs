@@ -21,7 +21,7 @@ pub fn probe_field(
     mut input: ResMut<AdaptationInput>,
     pupils: Query<&Pupil>,
 ) {
-    if !target.renderer.scene.camera.eye_mode {
+    if !target.renderer.scene().camera.eye_mode {
         return;
     }
     let pupil_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
