@@ -135,7 +135,7 @@ impl CameraView {
 
     /// Radius of the disc the rays leave from, m: ℓ/2 for the thin lens, δ∞/2 for the lectures' model.
     #[inline(always)]
-    pub fn lens_radius_m(&self) -> f32 {
+    fn lens_radius_m(&self) -> f32 {
         0.5 * match self.model {
             LensModel::ThinLens => self.aperture_m,
             LensModel::Lecture => self.delta_infinity_m(),
@@ -145,7 +145,7 @@ impl CameraView {
     /// The ray from lens sample `lens` (unit disc, scaled to `radius` m) towards the point where the
     /// pinhole direction `dir` (forward component 1) meets the plane of focus.
     #[inline(always)]
-    pub fn lens_ray(&self, dir: Vec3, lens: (f32, f32), radius: f32) -> Ray {
+    fn lens_ray(&self, dir: Vec3, lens: (f32, f32), radius: f32) -> Ray {
         let origin = self.eye + radius * (lens.0 * self.right + lens.1 * self.up);
         let focus = self.eye + dir * self.focus_m;
         Ray {

@@ -494,17 +494,8 @@ fn fill_packet(
             (px[k], py[k], disc_x[k], disc_y[k]) = (x, y, u, v);
         }
     }
-    let radius = view.lens_radius_m();
     for k in 0..LANES {
-        let dir = view.direction(px[k], py[k]);
-        let ray = if view.aperture_m <= 0.0 {
-            Ray {
-                origin: view.eye,
-                dir,
-            }
-        } else {
-            view.lens_ray(dir, (disc_x[k], disc_y[k]), radius)
-        };
+        let ray = view.ray(px[k], py[k], (disc_x[k], disc_y[k]));
         packet.set(k, &ray, if k < lanes { f32::INFINITY } else { -1.0 });
     }
 }
