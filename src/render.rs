@@ -59,11 +59,13 @@ impl HdrImage {
 pub struct Renderer {
     /// The acceleration structure.
     pub bvh: Bvh,
-    /// The scene (materials, lights, sky, camera), fixed at [`Renderer::new`] (the BVH and the prepared
+    /// The scene (materials, lights, sky, camera), fixed at [`Renderer::new`] (the BVH, the prepared sky and
     /// lights derive from it): read it with [`Renderer::scene`].
     scene: Scene,
     /// The lights with their per-light constants worked out once.
     lights: Vec<PreparedLight>,
+    /// The sky's radiance, cd/m² per channel.
+    sky: Vec3,
 }
 
 /// A light's constants, worked out once per renderer rather than per shading point.
@@ -119,17 +121,18 @@ impl Renderer {
     pub fn new(scene: Scene) -> Self {
         let bvh = Bvh::build(scene.triangles.clone());
         let lights = scene.lights.iter().map(PreparedLight::of).collect();
-        Self { bvh, scene, lights }
+        let sky = scene.sky.radiance_cd_m2 * unit_luminance(scene.sky.colour);
+        Self {
+            bvh,
+            scene,
+            lights,
+            sky,
+        }
     }
 
     /// The scene this renderer was built for.
     pub fn scene(&self) -> &Scene {
         &self.scene
-    }
-
-    /// The sky's radiance, cd/m² per channel.
-    fn sky(&self) -> Vec3 {
-        self.scene.sky.radiance_cd_m2 * unit_luminance(self.scene.sky.colour)
     }
 
     /// Emission and sky at `hit`, and the surface for its light terms (`None` where it reflects nothing).
@@ -161,7 +164,7 @@ impl Renderer {
     /// Radiance along `ray`, cd/m² per channel: one ray at a time, the oracle of [`Renderer::render`]'s
     /// packets.
     pub fn radiance(&self, ray: &Ray) -> Vec3 {
-        let sky = self.sky();
+        let sky = self.sky;
         let Some(hit) = self.bvh.closest(ray, f32::INFINITY, u32::MAX) else {
             return sky;
         };
@@ -186,7 +189,7 @@ impl Renderer {
     /// ray: the same operations per lane, with the closest hits and, light by light, the shadow rays cast
     /// as packets. Inactive lanes are left as they are.
     pub fn radiance_packet(&self, packet: &RayPacket, out: &mut [Vec3; LANES]) {
-        let sky = self.sky();
+        let sky = self.sky;
         let hits = self.bvh.closest_packet(packet);
         let mut surfaces = SurfaceLanes::default();
         for k in (0..LANES).filter(|&k| packet.t_max[k] > 0.0) {
