@@ -28,7 +28,7 @@ fn convolve(c: &mut Criterion) {
 /// 40° frame): the whole padded plane against overlap-save tiles of several sides, on 1 thread; and
 /// which one `Convolver::new` picks.
 fn convolvers(c: &mut Criterion) {
-    use eyeglare::convolve::{Convolver, FftConvolver, TiledConvolver};
+    use eyeglare::glare::convolve::{Convolver, FftConvolver, TiledConvolver};
     let (w, h, k) = (1920usize, 1080usize, 47usize);
     let planes: Vec<Vec<f32>> = (0..3)
         .map(|c| (0..w * h).map(|i| ((i * 31 + c) % 97) as f32).collect())

@@ -7,10 +7,10 @@
 mod support;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use eyeglare::bvh::{Bvh, Triangle};
-use eyeglare::camera::CameraView;
-use eyeglare::render::{TILE, sample_position, tile_packets};
-use eyeglare::scene::{CameraConfig, LensModel};
+use eyeglare::camera::bvh::{Bvh, Triangle};
+use eyeglare::camera::render::{TILE, sample_position, tile_packets};
+use eyeglare::camera::scene::{CameraConfig, LensModel};
+use eyeglare::camera::view::CameraView;
 use glam::Vec3;
 use rayon::prelude::*;
 

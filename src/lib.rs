@@ -29,40 +29,21 @@
 #![warn(missing_docs)]
 
 pub mod aperture;
-pub mod bvh;
+pub mod app;
 pub mod camera;
-pub mod chromatic;
-pub mod cli;
-pub mod components;
-pub mod composite;
 pub mod config;
-pub mod convolve;
-pub mod czt;
-pub mod demo_scene;
+pub mod dynamics;
 pub mod error;
+pub mod export;
 pub mod eye;
-pub mod fft2;
-pub mod image_io;
+pub mod glare;
 pub mod io;
-pub mod memory;
-pub mod noise;
-pub mod packet;
-pub mod params;
-pub mod plot;
 pub mod psf;
-pub mod render;
-pub mod resources;
-pub mod scatter;
-pub mod scene;
 pub mod schedule;
-pub mod sequence;
-pub mod spectrum;
-pub mod stage_timing;
-pub mod state;
-pub mod sums;
+pub mod spectral;
 #[path = "../systems/mod.rs"]
 pub mod systems;
-pub mod tonemap;
+pub mod util;
 
 pub use config::Config;
 pub use error::Error;

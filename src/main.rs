@@ -9,5 +9,5 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
-    std::process::exit(eyeglare::cli::main());
+    std::process::exit(eyeglare::app::cli::main());
 }

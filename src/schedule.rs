@@ -9,8 +9,8 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleLabel;
 
 use crate::config::Config;
-use crate::eye::spawn_eye;
-use crate::resources::FrameState;
+use crate::eye::resources::FrameState;
+use crate::eye::spawn::spawn_eye;
 use crate::systems::*;
 
 /// The stages of a frame, in order.
@@ -57,7 +57,7 @@ fn add_dynamics(schedule: &mut Schedule) {
             tick_clock,
             follow_luminance,
             step_pupil,
-            move_eyelids.run_if(resource_exists::<crate::params::LidParams>),
+            move_eyelids.run_if(resource_exists::<crate::eye::params::LidParams>),
             attach_eyelashes,
             step_lens_springs,
             move_lens_particles,
@@ -92,12 +92,12 @@ pub fn build_schedule() -> Schedule {
         (cast_rays, probe_field)
             .chain()
             .in_set(Stage::Camera)
-            .run_if(resource_exists::<crate::render::RenderTarget>),
+            .run_if(resource_exists::<crate::camera::render::RenderTarget>),
     );
     schedule.add_systems(
         convolve_glare
             .in_set(Stage::Composite)
-            .run_if(resource_exists::<crate::composite::Composite>),
+            .run_if(resource_exists::<crate::glare::composite::Composite>),
     );
     schedule.add_systems(record_state.in_set(Stage::Export));
     schedule
@@ -113,7 +113,7 @@ pub fn build_skip_schedule() -> Schedule {
     schedule.add_systems(
         probe_field
             .in_set(Stage::Camera)
-            .run_if(resource_exists::<crate::render::RenderTarget>),
+            .run_if(resource_exists::<crate::camera::render::RenderTarget>),
     );
     schedule.add_systems(record_state.in_set(Stage::Export));
     schedule
@@ -159,8 +159,15 @@ impl Simulation {
 
     /// Runs frames until the current frame is `frame` (no-op when already there or past it).
     pub fn fast_forward_to(&mut self, frame: u64) {
-        while !self.world.resource::<crate::resources::SimClock>().started
-            || self.world.resource::<crate::resources::SimClock>().frame < frame
+        while !self
+            .world
+            .resource::<crate::eye::resources::SimClock>()
+            .started
+            || self
+                .world
+                .resource::<crate::eye::resources::SimClock>()
+                .frame
+                < frame
         {
             self.skip();
         }

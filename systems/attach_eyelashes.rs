@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
-use crate::components::{Eyelash, Eyelid, LidSide};
+use crate::eye::components::{Eyelash, Eyelid, LidSide};
 
 /// Moves each lash's root to its lid edge plus its offset (away from the pupil).
 pub fn attach_eyelashes(lids: Query<&Eyelid>, mut lashes: Query<&mut Eyelash>) {

@@ -7,12 +7,12 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::camera::CameraView;
-use crate::components::Pupil;
-use crate::composite::SourceFrame;
-use crate::params::EyeGeometry;
-use crate::render::RenderTarget;
-use crate::resources::SimClock;
+use crate::camera::render::RenderTarget;
+use crate::camera::view::CameraView;
+use crate::eye::components::Pupil;
+use crate::eye::params::EyeGeometry;
+use crate::eye::resources::SimClock;
+use crate::glare::composite::SourceFrame;
 
 /// The camera view of this frame (eye mode: the pupil is the aperture), without margin.
 pub fn frame_view(

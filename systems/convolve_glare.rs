@@ -10,9 +10,9 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::composite::{Composite, SourceFrame};
+use crate::camera::scene::luminance;
+use crate::glare::composite::{Composite, SourceFrame};
 use crate::psf::Psf;
-use crate::scene::luminance;
 
 /// Composites this frame's glare.
 pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: ResMut<Composite>) {

@@ -9,8 +9,8 @@
 use bevy_ecs::prelude::*;
 
 use crate::aperture::{ApertureGrid, coverage, fibre_opacity, multiply_disc};
-use crate::components::{LensFibre, StaticParticle};
 use crate::config::ImageMode;
+use crate::eye::components::{LensFibre, StaticParticle};
 use crate::psf::Optics;
 
 /// Draws the static parts into the grid's static map, once.

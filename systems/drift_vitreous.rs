@@ -17,9 +17,9 @@ use bevy_ecs::prelude::*;
 use glam::{DMat3, DVec2, DVec3};
 use rand_distr::{Distribution, Exp, Normal};
 
-use crate::components::{VitreousBody, VitreousParticle};
-use crate::params::VitreousParams;
-use crate::resources::{EyeRng, SimClock};
+use crate::eye::components::{VitreousBody, VitreousParticle};
+use crate::eye::params::VitreousParams;
+use crate::eye::resources::{EyeRng, SimClock};
 
 /// The body's rotation for angles (tilt about x, tilt about y, roll about z): R = R_z · R_y · R_x.
 pub fn body_rotation(angles_rad: DVec3) -> DMat3 {

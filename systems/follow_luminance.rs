@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::resources::{AdaptationInput, SimClock};
+use crate::eye::resources::{AdaptationInput, SimClock};
 
 /// A piecewise-constant field luminance over time, from the config's `[adaptation]` table.
 #[derive(Resource, Clone, Debug, PartialEq)]

@@ -17,9 +17,9 @@ use bevy_ecs::prelude::*;
 use rand::RngExt;
 use rand_distr::{Distribution, Exp};
 
-use crate::components::{Eyelid, LidAction, LidSide};
-use crate::params::LidParams;
-use crate::resources::{AdaptationInput, EyeRng, LidSchedule, SimClock};
+use crate::eye::components::{Eyelid, LidAction, LidSide};
+use crate::eye::params::LidParams;
+use crate::eye::resources::{AdaptationInput, EyeRng, LidSchedule, SimClock};
 
 /// Smoothstep 3x² − 2x³ on x clamped to 0..=1.
 pub fn smoothstep(x: f64) -> f64 {

@@ -6,7 +6,7 @@
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
-use crate::components::{LensGrid, LensParticle};
+use crate::eye::components::{LensGrid, LensParticle};
 
 /// The position in mm of bilinear coordinates `uv` in cell `(i, j)` of the grid.
 pub fn bilinear_position_mm(grid: &LensGrid, (i, j): (usize, usize), uv: DVec2) -> DVec2 {

@@ -7,10 +7,10 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::components::Pupil;
-use crate::params::EyeGeometry;
-use crate::render::{RenderTarget, probe_luminance};
-use crate::resources::{AdaptationInput, SimClock};
+use crate::camera::render::{RenderTarget, probe_luminance};
+use crate::eye::components::Pupil;
+use crate::eye::params::EyeGeometry;
+use crate::eye::resources::{AdaptationInput, SimClock};
 use crate::systems::cast_rays::frame_view;
 
 /// Measures the field luminance for the pupil, in eye mode.

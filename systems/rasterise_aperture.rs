@@ -16,14 +16,14 @@ use crate::aperture::{
     ApertureGrid, coverage, grid_needed, lash_polyline, lid_coverage, max_phase_step,
     multiply_disc, multiply_segment, phase_coefficient, write_field,
 };
-use crate::components::{
+use crate::config::ImageMode;
+use crate::eye::components::{
     Accommodation, Eyelash, Eyelid, LensParticle, LidSide, Pupil, VitreousParticle,
 };
-use crate::config::ImageMode;
-use crate::params::EyeGeometry;
+use crate::eye::params::EyeGeometry;
+use crate::eye::resources::Warnings;
 use crate::psf::{Optics, PsfPlans};
-use crate::resources::Warnings;
-use crate::sums::sum_squares_f64;
+use crate::util::sums::sum_squares_f64;
 
 /// Rasterises this frame's aperture and field.
 #[allow(clippy::too_many_arguments)]

@@ -3,9 +3,9 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::components::{Accommodation, Eyelid, LidSide, Pupil, VitreousBody};
-use crate::params::{EyeGeometry, LidParams};
-use crate::resources::{AdaptationInput, FrameState, SimClock};
+use crate::eye::components::{Accommodation, Eyelid, LidSide, Pupil, VitreousBody};
+use crate::eye::params::{EyeGeometry, LidParams};
+use crate::eye::resources::{AdaptationInput, FrameState, SimClock};
 
 /// Gathers the eye's state into `FrameState`. Absent parts read as at rest (open lids from the config).
 #[allow(clippy::too_many_arguments)]

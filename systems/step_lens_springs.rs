@@ -22,9 +22,9 @@ use std::f64::consts::TAU;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
-use crate::components::{Accommodation, LensGrid};
-use crate::params::LensParams;
-use crate::resources::SimClock;
+use crate::eye::components::{Accommodation, LensGrid};
+use crate::eye::params::LensParams;
+use crate::eye::resources::SimClock;
 
 /// The accommodation drive A(t) in diopters at time `t_s`.
 pub fn accommodation_drive_d(params: &LensParams, acc: &Accommodation, t_s: f64) -> f64 {

@@ -16,10 +16,10 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::components::Pupil;
 use crate::config::PupilModel;
-use crate::params::PupilParams;
-use crate::resources::{AdaptationInput, SimClock};
+use crate::eye::components::Pupil;
+use crate::eye::params::PupilParams;
+use crate::eye::resources::{AdaptationInput, SimClock};
 
 /// Largest pupil diameter in mm (p_max of Eq. 1).
 pub const PUPIL_MAX_MM: f64 = 9.0;

@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::resources::SimClock;
+use crate::eye::resources::SimClock;
 
 /// Advances the clock: the first run is frame 0 at t = 0 with `step_s = 0`; each later run adds `dt_s`.
 pub fn tick_clock(mut clock: ResMut<SimClock>) {

@@ -1,11 +1,11 @@
 //! The ray-cast camera: intersection and BVH against brute force, projection, pinhole, depth of field
 //! against the circle-of-confusion formulas, and scene-file errors.
 
-use eyeglare::bvh::{Bvh, Ray, Triangle, brute_force_closest, intersect};
-use eyeglare::camera::CameraView;
-use eyeglare::packet::{LANES, RayPacket};
-use eyeglare::render::{HdrImage, Renderer, sample_position};
-use eyeglare::scene::{CameraConfig, LensModel, Light, LightKind, Material, Scene, Sky};
+use eyeglare::camera::bvh::{Bvh, Ray, Triangle, brute_force_closest, intersect};
+use eyeglare::camera::packet::{LANES, RayPacket};
+use eyeglare::camera::render::{HdrImage, Renderer, sample_position};
+use eyeglare::camera::scene::{CameraConfig, LensModel, Light, LightKind, Material, Scene, Sky};
+use eyeglare::camera::view::CameraView;
 use glam::Vec3;
 use proptest::prelude::*;
 
@@ -206,7 +206,7 @@ fn tile_packets_carry_the_rays_of_sample_position_and_ray() {
         for (x0, y0) in [(0, 0), (4, 0), (8, 4)] {
             let (tw, th) = (4.min(11 - x0), 4.min(6 - y0));
             let mut next = vec![0u32; tw * th];
-            eyeglare::render::tile_packets(
+            eyeglare::camera::render::tile_packets(
                 &view,
                 7,
                 2,
@@ -242,7 +242,7 @@ fn the_concentric_disc_keeps_within_1e6_of_its_trigonometric_form() {
     let mut worst = 0f64;
     for i in 0..=200 {
         let x = (i as f64 / 100.0 - 1.0) * std::f64::consts::FRAC_PI_4;
-        let (s, c) = eyeglare::camera::sin_cos_quarter(x as f32);
+        let (s, c) = eyeglare::camera::view::sin_cos_quarter(x as f32);
         worst = worst
             .max((f64::from(s) - x.sin()).abs())
             .max((f64::from(c) - x.cos()).abs());
@@ -262,14 +262,17 @@ fn the_concentric_disc_keeps_within_1e6_of_its_trigonometric_form() {
         } else {
             (0.0, 0.0)
         };
-        let (x, y) = eyeglare::camera::concentric_disc(u, v);
+        let (x, y) = eyeglare::camera::view::concentric_disc(u, v);
         assert!(
             (f64::from(x) - r * phi.cos()).abs() < 1e-6
                 && (f64::from(y) - r * phi.sin()).abs() < 1e-6
         );
         assert!(x * x + y * y <= 1.0 + 1e-6);
     }
-    assert_eq!(eyeglare::camera::concentric_disc(0.5, 0.5), (0.0, 0.0));
+    assert_eq!(
+        eyeglare::camera::view::concentric_disc(0.5, 0.5),
+        (0.0, 0.0)
+    );
 }
 
 /// Diffuse random triangles under a point light and a spot, grey sky.
@@ -587,7 +590,7 @@ fn a_known_point_projects_to_the_expected_pixel() {
 
 #[test]
 fn a_zero_aperture_is_the_pinhole_image() {
-    let scene = eyeglare::demo_scene::demo();
+    let scene = eyeglare::camera::scene::demo::demo();
     let mut pinhole = scene.camera.clone();
     pinhole.width = 96;
     pinhole.height = 54;
@@ -832,8 +835,8 @@ fn an_obj_scene_with_mtl_loads_and_renders_its_emission() {
 
 #[test]
 fn eye_mode_closes_the_loop_scene_to_pupil() {
-    use eyeglare::render::RenderTarget;
-    let mut scene = eyeglare::demo_scene::demo();
+    use eyeglare::camera::render::RenderTarget;
+    let mut scene = eyeglare::camera::scene::demo::demo();
     scene.camera.eye_mode = true;
     scene.camera.width = 64;
     scene.camera.height = 36;
@@ -844,15 +847,16 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
         .remove_resource::<eyeglare::systems::LuminanceSchedule>();
     sim.world
         .insert_resource(RenderTarget::new(Renderer::new(scene), 1));
-    sim.world.insert_resource(eyeglare::composite::SourceFrame {
-        image: HdrImage::new(1, 1),
-        margin: 0,
-    });
+    sim.world
+        .insert_resource(eyeglare::glare::composite::SourceFrame {
+            image: HdrImage::new(1, 1),
+            margin: 0,
+        });
     for _ in 0..3 {
         sim.step();
         let pupil = sim
             .world
-            .query::<&eyeglare::components::Pupil>()
+            .query::<&eyeglare::eye::components::Pupil>()
             .single(&sim.world)
             .unwrap()
             .diameter_mm;
@@ -863,7 +867,7 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
         assert!((view.constant_m - 0.022).abs() < 1e-6);
         let input = sim
             .world
-            .resource::<eyeglare::resources::AdaptationInput>()
+            .resource::<eyeglare::eye::resources::AdaptationInput>()
             .luminance_cd_m2;
         assert!(
             input > 0.0 && input < 1e6,
@@ -878,7 +882,7 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
 
 #[test]
 fn keyframes_move_the_camera_linearly() {
-    use eyeglare::scene::Keyframe;
+    use eyeglare::camera::scene::Keyframe;
     let mut cam = camera(64, 0.0, 1, LensModel::ThinLens);
     cam.keyframes = vec![
         Keyframe {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use eyeglare::config::Config;
-use eyeglare::resources::FrameState;
+use eyeglare::eye::resources::FrameState;
 use eyeglare::schedule::Simulation;
 
 fn eyeglare(args: &[&str]) -> std::process::Output {
@@ -75,7 +75,7 @@ fn seeking_gives_the_state_of_an_uninterrupted_run() {
 
 #[test]
 fn one_part_count_does_not_move_another_part() {
-    use eyeglare::components::LensParticle;
+    use eyeglare::eye::components::LensParticle;
     let lens_positions = |config: &Config| {
         let mut sim = Simulation::new(config);
         sim.step();

@@ -44,7 +44,7 @@ fn scene_crashes_are_errors() {
                 _ => Err(std::io::ErrorKind::NotFound.into()),
             }
         };
-        let result = eyeglare::scene::Scene::load_from(Path::new("scene.toml"), &read);
+        let result = eyeglare::camera::scene::Scene::load_from(Path::new("scene.toml"), &read);
         assert!(
             result.is_err(),
             "{}: the malformed MTL must be refused",
@@ -58,7 +58,7 @@ fn scene_crashes_are_errors() {
 fn image_crashes_are_errors() {
     for (input, data) in inputs("input_image") {
         let (first, file) = data.split_first().unwrap();
-        let result = eyeglare::image_io::input_frame_from_source(
+        let result = eyeglare::io::image::input_frame_from_source(
             &mut Cursor::new(file),
             first & 1 == 1,
             1000.0,
@@ -68,7 +68,7 @@ fn image_crashes_are_errors() {
     }
     for (input, data) in inputs("aperture") {
         let (first, file) = data.split_first().unwrap();
-        let result = eyeglare::image_io::aperture_from_source(
+        let result = eyeglare::io::image::aperture_from_source(
             &mut Cursor::new(file),
             first & 1 == 1,
             64,

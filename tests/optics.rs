@@ -7,12 +7,12 @@ use bevy_ecs::prelude::IntoScheduleConfigs;
 use common::{clear_pupil, first_dark_ring, optics_sim, second_moment};
 use eyeglare::Config;
 use eyeglare::aperture::ApertureGrid;
-use eyeglare::chromatic::rescale_naive;
 use eyeglare::config::{Chromatic, SpectrumKind};
-use eyeglare::czt::{ScaledDft, naive_scaled_dft2};
-use eyeglare::fft2::{Fft2, naive_dft2};
+use eyeglare::psf::czt::{ScaledDft, naive_scaled_dft2};
+use eyeglare::psf::fft2::{Fft2, naive_dft2};
 use eyeglare::psf::{Optics, Psf, PsfPlans};
-use eyeglare::spectrum::{Spectrum, spectral_samples, wavelengths_nm};
+use eyeglare::spectral::chromatic::rescale_naive;
+use eyeglare::spectral::spectrum::{Spectrum, spectral_samples, wavelengths_nm};
 use rustfft::num_complex::Complex32;
 
 fn random_field(n: usize, seed: u64) -> Vec<Complex32> {
@@ -349,7 +349,7 @@ fn nothing_is_drawn_outside_the_grid_or_the_pupil() {
 
 #[test]
 fn lashes_and_lids_move_the_aperture() {
-    use eyeglare::components::{Eyelid, LidSide};
+    use eyeglare::eye::components::{Eyelid, LidSide};
     let mut config = Config::default();
     config.aperture.grid = 256;
     config.pupil.diameter_mm = Some(8.0);
@@ -425,7 +425,7 @@ fn large_defocus_warns_with_the_grid_it_needs() {
     let mut config = clear_pupil(8.0, 128, 10.0);
     config.eye.refractive_error_d = 6.0;
     let sim = optics_sim(&config, true);
-    let w = sim.world.resource::<eyeglare::resources::Warnings>();
+    let w = sim.world.resource::<eyeglare::eye::resources::Warnings>();
     assert_eq!(w.messages.len(), 1, "{:?}", w.messages);
     assert!(
         w.messages[0].contains("aperture.grid >="),
@@ -451,7 +451,7 @@ fn large_defocus_warns_with_the_grid_it_needs() {
 
 #[test]
 fn scatter_budget_matches_the_seeds_table() {
-    let (rows, core_px) = eyeglare::scatter::scatter_budget(&Config::default()).unwrap();
+    let (rows, core_px) = eyeglare::app::scatter::scatter_budget(&Config::default()).unwrap();
     assert!(
         (core_px - 3.0 * 1.22 * 10.0 / 3.7602).abs() < 0.01,
         "core radius {core_px}"
@@ -481,15 +481,15 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
     let mut config = Config::default();
     config.aperture.grid = 128;
     config.run.seed = 42;
-    let options = eyeglare::sequence::RunOptions {
+    let options = eyeglare::export::series::RunOptions {
         quiet: true,
         ..Default::default()
     };
-    eyeglare::sequence::psf_series(
+    eyeglare::export::series::psf_series(
         &config,
         3,
         &dir,
-        eyeglare::sequence::PsfOptions::default(),
+        eyeglare::export::series::PsfOptions::default(),
         &options,
     )
     .unwrap();

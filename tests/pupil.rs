@@ -4,10 +4,10 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use common::{bare_world, mean_sd, power_spectrum, schedule_with};
-use eyeglare::components::Pupil;
 use eyeglare::config::{Config, PupilModel};
-use eyeglare::eye::pupil_bundle;
-use eyeglare::resources::AdaptationInput;
+use eyeglare::eye::components::Pupil;
+use eyeglare::eye::resources::AdaptationInput;
+use eyeglare::eye::spawn::pupil_bundle;
 use eyeglare::systems::step_pupil;
 use eyeglare::systems::step_pupil::{mean_diameter_mm, moon_spencer_mm};
 

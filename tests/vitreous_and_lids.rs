@@ -4,11 +4,13 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use common::{bare_world, schedule_with};
-use eyeglare::components::{Eyelash, Eyelid, LidAction, LidSide, VitreousBody, VitreousParticle};
 use eyeglare::config::Config;
-use eyeglare::eye::spawn_lids;
-use eyeglare::params::VitreousParams;
-use eyeglare::resources::{AdaptationInput, EyeRng, LidSchedule};
+use eyeglare::eye::components::{
+    Eyelash, Eyelid, LidAction, LidSide, VitreousBody, VitreousParticle,
+};
+use eyeglare::eye::params::VitreousParams;
+use eyeglare::eye::resources::{AdaptationInput, EyeRng, LidSchedule};
+use eyeglare::eye::spawn::spawn_lids;
 use eyeglare::schedule::Simulation;
 use eyeglare::systems::{attach_eyelashes, drift_vitreous, move_eyelids};
 use glam::{DVec2, DVec3};

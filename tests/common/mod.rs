@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use bevy_ecs::prelude::*;
-use eyeglare::resources::{AdaptationInput, FrameState, SimClock};
+use eyeglare::eye::resources::{AdaptationInput, FrameState, SimClock};
 use eyeglare::systems::tick_clock;
 
 /// A bare world with only a clock (at `fps`, `substeps`) and a steady adaptation input.

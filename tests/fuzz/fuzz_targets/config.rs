@@ -9,7 +9,7 @@ fuzz_target!(|data: &[u8]| {
     };
     match eyeglare::config::Config::from_toml_str(text, "fuzz.toml") {
         Ok(config) => {
-            let _ = eyeglare::memory::estimate_bytes(&config, None, 0);
+            let _ = eyeglare::export::memory::estimate_bytes(&config, None, 0);
         }
         Err(e) => assert!(!e.to_string().contains('\n'), "multi-line error: {e}"),
     }

@@ -18,10 +18,10 @@ fuzz_target!(|data: &[u8]| {
             _ => Err(std::io::ErrorKind::NotFound.into()),
         }
     };
-    match eyeglare::scene::Scene::load_from(Path::new("scene.toml"), &read) {
+    match eyeglare::camera::scene::Scene::load_from(Path::new("scene.toml"), &read) {
         Ok(scene) => {
             // A loaded scene builds its BVH without panicking.
-            let _ = eyeglare::bvh::Bvh::build(scene.triangles);
+            let _ = eyeglare::camera::bvh::Bvh::build(scene.triangles);
         }
         Err(e) => assert!(!e.to_string().contains('\n'), "multi-line error: {e}"),
     }

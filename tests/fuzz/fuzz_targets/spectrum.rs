@@ -6,7 +6,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    match eyeglare::spectrum::Table::parse(text, 1, "fuzz.csv") {
+    match eyeglare::spectral::spectrum::Table::parse(text, 1, "fuzz.csv") {
         Ok(table) => {
             let _ = table.at(0, 555.0);
         }

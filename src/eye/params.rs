@@ -5,7 +5,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::config::{LensConfig, LidsConfig, PupilConfig, VitreousConfig};
-use crate::noise::SparseNoise;
+use crate::util::noise::SparseNoise;
 
 /// Parameters of the pupil (on the pupil entity).
 #[derive(Component, Clone, Debug, PartialEq)]

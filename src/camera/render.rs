@@ -8,7 +8,7 @@
 //! their cone angle. Each pixel averages its samples; sample positions come from a hash of (seed, frame,
 //! pixel, sample), so the image does not depend on the thread count.
 //!
-//! Rays go as packets of 16 ([`crate::packet`]): the samples of 4 × 4 pixel tiles fill them in order, and
+//! Rays go as packets of 16 ([`crate::camera::packet`]): the samples of 4 × 4 pixel tiles fill them in order, and
 //! each light's shadow rays from a packet's hit points go as one packet. The light terms of a packet's
 //! points are one vectorised lane loop. [`Renderer::radiance`] is the one-ray-at-a-time oracle: a
 //! rendered pixel equals the mean of its samples' `radiance`, bit for bit (tested).
@@ -16,11 +16,11 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::bvh::{Bvh, Hit, Ray};
-use crate::camera::{CameraView, concentric_disc};
-use crate::noise::splitmix64;
-use crate::packet::{LANES, RayPacket};
-use crate::scene::{LightKind, Scene, luminance, unit_luminance};
+use crate::camera::bvh::{Bvh, Hit, Ray};
+use crate::camera::packet::{LANES, RayPacket};
+use crate::camera::scene::{LightKind, Scene, luminance, unit_luminance};
+use crate::camera::view::{CameraView, concentric_disc};
+use crate::util::noise::splitmix64;
 use multiversion::multiversion;
 
 /// A scene-linear RGB image, row-major, row 0 at the top, in cd/m².
@@ -83,7 +83,7 @@ struct PreparedLight {
 }
 
 impl PreparedLight {
-    fn of(light: &crate::scene::Light) -> Self {
+    fn of(light: &crate::camera::scene::Light) -> Self {
         Self {
             position: Vec3::from(light.position),
             intensity_cd: light.intensity_cd,

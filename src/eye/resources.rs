@@ -5,7 +5,7 @@ use bevy_ecs::prelude::*;
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 
-use crate::noise::splitmix64;
+use crate::util::noise::splitmix64;
 
 /// The fixed-step clock. Frame k is at time k·dt; frame 0 is the initial state (no step taken).
 #[derive(Resource, Clone, Debug, PartialEq)]
@@ -160,7 +160,7 @@ pub struct LidSchedule {
     pub flinches: u64,
 }
 
-pub use crate::components::LidAction;
+pub use crate::eye::components::LidAction;
 
 /// The state of the current frame, written at the end of each frame (one row of `state.csv`).
 #[derive(Resource, Clone, Debug, PartialEq, Default)]

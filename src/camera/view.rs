@@ -20,8 +20,8 @@
 
 use glam::Vec3;
 
-use crate::bvh::Ray;
-use crate::scene::{CameraConfig, LensModel};
+use crate::camera::bvh::Ray;
+use crate::camera::scene::{CameraConfig, LensModel};
 
 /// The camera for one frame (keyframes resolved, eye mode applied).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -185,7 +185,7 @@ fn interpolate(camera: &CameraConfig, t_s: f64) -> (Vec3, Vec3) {
     if keys.is_empty() {
         return (Vec3::from(camera.eye), Vec3::from(camera.look_at));
     }
-    let at = |k: &crate::scene::Keyframe| (Vec3::from(k.eye), Vec3::from(k.look_at));
+    let at = |k: &crate::camera::scene::Keyframe| (Vec3::from(k.eye), Vec3::from(k.look_at));
     if t_s <= keys[0].time_s {
         return at(&keys[0]);
     }

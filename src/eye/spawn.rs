@@ -13,15 +13,15 @@ use glam::{DVec2, DVec3};
 use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
 
-use crate::components::*;
 use crate::config::{Config, ParticleLayerConfig};
-use crate::noise::SparseNoise;
-use crate::params::{EyeGeometry, LensParams, LidParams, PupilParams, VitreousParams};
-use crate::resources::{AdaptationInput, EyeRng, FrameState, LidSchedule, SimClock, Stream};
+use crate::eye::components::*;
+use crate::eye::params::{EyeGeometry, LensParams, LidParams, PupilParams, VitreousParams};
+use crate::eye::resources::{AdaptationInput, EyeRng, FrameState, LidSchedule, SimClock, Stream};
 use crate::systems::LuminanceSchedule;
 use crate::systems::drift_vitreous::next_saccade_wait_s;
 use crate::systems::move_eyelids::poisson_wait_s;
 use crate::systems::step_pupil::mean_diameter_mm;
+use crate::util::noise::SparseNoise;
 
 /// Spawns the eye described by `config` into `world` and inserts the simulation resources.
 pub fn spawn_eye(world: &mut World, config: &Config) {

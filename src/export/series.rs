@@ -11,20 +11,22 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use crate::cli::run_json;
-use crate::composite::{Composite, SourceFrame};
+use crate::app::cli::run_json;
+use crate::camera::render::{HdrImage, RenderTarget, Renderer};
+use crate::camera::scene::Scene;
 use crate::config::Config;
 use crate::error::Error;
-use crate::image_io::{PsfHeader, hdr_exr_bytes, log_preview, png_grey16, png_rgb8, psf_exr_bytes};
-use crate::io::write_atomic;
-use crate::plot::state_plot_png;
+use crate::export::plot::state_plot_png;
+use crate::export::state::StateLog;
+use crate::eye::resources::FrameState;
+use crate::glare::composite::{Composite, SourceFrame};
+use crate::glare::tonemap::tone_map;
+use crate::io::atomic::write_atomic;
+use crate::io::image::{
+    PsfHeader, hdr_exr_bytes, log_preview, png_grey16, png_rgb8, psf_exr_bytes,
+};
 use crate::psf::{Psf, insert_optics};
-use crate::render::{HdrImage, RenderTarget, Renderer};
-use crate::resources::FrameState;
-use crate::scene::Scene;
 use crate::schedule::Simulation;
-use crate::state::StateLog;
-use crate::tonemap::tone_map;
 
 /// How a sequence treats its output folder and which frames it writes.
 #[derive(Clone, Debug, Default)]
@@ -42,7 +44,7 @@ pub struct RunOptions {
 /// Prepares the output folder: created if missing; non-empty only with `force` or `resume`; stale
 /// temporary files of killed runs are removed.
 pub fn prepare_output(out: &Path, options: &RunOptions) -> Result<(), Error> {
-    crate::io::prepare_output_dir(out, options.force || options.resume)?;
+    crate::io::atomic::prepare_output_dir(out, options.force || options.resume)?;
     if let Ok(entries) = std::fs::read_dir(out) {
         for entry in entries.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
@@ -136,7 +138,7 @@ fn write_run_files(
 }
 
 fn print_warnings(sim: &Simulation) {
-    if let Some(w) = sim.world.get_resource::<crate::resources::Warnings>() {
+    if let Some(w) = sim.world.get_resource::<crate::eye::resources::Warnings>() {
         for message in &w.messages {
             eprintln!("eyeglare: warning: {message}");
         }
@@ -171,7 +173,10 @@ pub fn psf_series(
     psf_options: PsfOptions,
     options: &RunOptions,
 ) -> Result<(), Error> {
-    crate::memory::check_fits(crate::memory::estimate_bytes(config, None, 0), "psf")?;
+    crate::export::memory::check_fits(
+        crate::export::memory::estimate_bytes(config, None, 0),
+        "psf",
+    )?;
     let mut sim = Simulation::new(config);
     insert_optics(&mut sim.world, config, psf_options.mono)?;
     prepare_output(out, options)?;
@@ -283,15 +288,18 @@ pub fn glare_series(
         FrameSource::Scene(scene) => {
             let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
             let margin = config.glare.max_margin_px as usize;
-            let estimate =
-                crate::memory::estimate_bytes(&config, Some((w, h, margin)), scene.triangles.len());
-            crate::memory::check_fits(estimate, "render")?;
+            let estimate = crate::export::memory::estimate_bytes(
+                &config,
+                Some((w, h, margin)),
+                scene.triangles.len(),
+            );
+            crate::export::memory::check_fits(estimate, "render")?;
             let renderer = Renderer::new(*scene);
             let camera = renderer.scene().camera.clone();
             if camera.eye_mode {
                 // Start adapted to the scene's frame-0 field.
-                let view = crate::camera::CameraView::at(&camera, 0.0, Some(0.0), None);
-                config.adaptation.luminance_cd_m2 = crate::render::probe_luminance(
+                let view = crate::camera::view::CameraView::at(&camera, 0.0, Some(0.0), None);
+                config.adaptation.luminance_cd_m2 = crate::camera::render::probe_luminance(
                     &renderer,
                     &view,
                     config.run.seed,
@@ -317,7 +325,7 @@ pub fn glare_series(
             )
         }
         FrameSource::Images(paths, vfov, peak) => {
-            let first = crate::image_io::load_input_frame(&paths[0], peak)?;
+            let first = crate::io::image::load_input_frame(&paths[0], peak)?;
             sim = Simulation::new(&config);
             let (w, h) = (first.width, first.height);
             sim.world.insert_resource(SourceFrame {
@@ -329,8 +337,9 @@ pub fn glare_series(
     };
     if !glare.no_glare {
         if !inputs.is_empty() {
-            let estimate = crate::memory::estimate_bytes(&config, Some((width, height, 0)), 0);
-            crate::memory::check_fits(estimate, "apply")?;
+            let estimate =
+                crate::export::memory::estimate_bytes(&config, Some((width, height, 0)), 0);
+            crate::export::memory::check_fits(estimate, "apply")?;
         }
         insert_optics(&mut sim.world, &config, false)?;
         let (n, dpp) = {
@@ -377,7 +386,7 @@ pub fn glare_series(
     let prepare = |sim: &mut Simulation, frame: u64| -> Result<(), Error> {
         if sequence {
             let path = &inputs[(frame as usize).min(inputs.len() - 1)];
-            let image = crate::image_io::load_input_frame(path, peak)?;
+            let image = crate::io::image::load_input_frame(path, peak)?;
             if (image.width, image.height) != (width, height) {
                 return Err(Error::Usage(format!(
                     "{}: size {}x{}: allowed the sequence's size {width}x{height}",

@@ -9,8 +9,8 @@
 
 use glam::Vec3;
 
-use crate::bvh::Triangle;
-use crate::scene::{CameraConfig, Light, LightKind, Material, Scene, Sky};
+use crate::camera::bvh::Triangle;
+use crate::camera::scene::{CameraConfig, Light, LightKind, Material, Scene, Sky};
 
 struct Builder {
     triangles: Vec<Triangle>,

@@ -9,17 +9,22 @@
 //! is a pure redistribution of light; the light let in is recorded separately as the transmitted power
 //! Σ t² Δ² (mm²), so the hippus can also pulse brightness. The colour PSF's Y plane sums to 1.
 
+pub mod czt;
+pub mod fft2;
+
 use bevy_ecs::prelude::*;
 use glam::DMat3;
 use rustfft::num_complex::Complex32;
 
 use crate::aperture::ApertureGrid;
-use crate::chromatic::ScaledChromatic;
 use crate::config::{Chromatic, Config, ImageMode};
-use crate::czt::ScaledDft;
 use crate::error::Error;
-use crate::fft2::Fft2;
-use crate::spectrum::{SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb};
+use crate::psf::czt::ScaledDft;
+use crate::psf::fft2::Fft2;
+use crate::spectral::chromatic::ScaledChromatic;
+use crate::spectral::spectrum::{
+    SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,
+};
 
 /// The current frame's PSFs (a resource).
 #[derive(Resource, Clone, Debug)]
@@ -85,7 +90,7 @@ impl Optics {
         let samples = spectral_samples(&spectrum, &wavelengths_nm(&config.optics));
         let n = config.aperture.grid as usize;
         let user_image = match &config.aperture.image {
-            Some(path) => Some(crate::image_io::load_aperture_image(
+            Some(path) => Some(crate::io::image::load_aperture_image(
                 std::path::Path::new(path),
                 n,
             )?),
@@ -160,7 +165,7 @@ pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Res
     world.insert_resource(Psf::new(n, config.aperture.width_mm, optics.reference_nm));
     world.insert_resource(PsfPlans::new(n, &optics));
     world.insert_resource(optics);
-    world.insert_resource(crate::resources::Warnings::default());
+    world.insert_resource(crate::eye::resources::Warnings::default());
     Ok(())
 }
 

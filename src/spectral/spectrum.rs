@@ -17,8 +17,8 @@ use glam::{DMat3, DVec3};
 use crate::config::{OpticsConfig, SpectrumKind};
 use crate::error::Error;
 
-const CIE_1931: &str = include_str!("data/cie1931_2deg_5nm.csv");
-const D65: &str = include_str!("data/cie_d65_5nm.csv");
+const CIE_1931: &str = include_str!("../data/cie1931_2deg_5nm.csv");
+const D65: &str = include_str!("../data/cie_d65_5nm.csv");
 
 /// A tabulated function of wavelength, linearly interpolated, zero outside its range.
 #[derive(Clone, Debug, PartialEq)]

@@ -10,14 +10,14 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::config::Config;
 use crate::error::{ConfigError, Error};
-use crate::io::{prepare_output_dir, write_atomic};
-use crate::plot::state_plot_png;
-use crate::resources::FrameState;
-use crate::schedule::Simulation;
-use crate::sequence::{
+use crate::export::plot::state_plot_png;
+use crate::export::series::{
     FrameSource, GlareOptions, PsfOptions, RunOptions, glare_series, psf_series,
 };
-use crate::state::{PlotEnvelope, to_csv};
+use crate::export::state::{PlotEnvelope, to_csv};
+use crate::eye::resources::FrameState;
+use crate::io::atomic::{prepare_output_dir, write_atomic};
+use crate::schedule::Simulation;
 
 /// Most frames one run may ask for.
 pub const MAX_FRAMES: u64 = 1_000_000;
@@ -274,7 +274,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Some(Command::Render(args)) => {
             let (config, frames) = resolve(&args.run)?;
             let options = run_options(&args.out, args.run.quiet, frames)?;
-            let scene = crate::scene::Scene::load(&args.scene)?;
+            let scene = crate::camera::scene::Scene::load(&args.scene)?;
             let glare = GlareOptions {
                 no_glare: args.no_glare,
                 contact_sheet: false,
@@ -332,7 +332,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 Some(path) => Config::load(path)?,
                 None => Config::default(),
             };
-            let (rows, core_px) = crate::scatter::scatter_budget(&config)?;
+            let (rows, core_px) = crate::app::scatter::scatter_budget(&config)?;
             println!(
                 "scatter budget at {} x {} samples over {} mm, core radius {core_px:.2} samples (3 x 1.22 lambda/D)",
                 config.aperture.grid, config.aperture.grid, config.aperture.width_mm
@@ -368,10 +368,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
             let rows =
-                crate::stage_timing::time_stages(&config, args.width, args.height, args.runs)?;
+                crate::app::stage_timing::time_stages(&config, args.width, args.height, args.runs)?;
             print!(
                 "{}",
-                crate::stage_timing::table(&rows, rayon::current_num_threads())
+                crate::app::stage_timing::table(&rows, rayon::current_num_threads())
             );
             Ok(())
         }
@@ -544,7 +544,7 @@ pub fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
         quiet,
         ..Default::default()
     };
-    let scene = crate::demo_scene::demo();
+    let scene = crate::camera::scene::demo::demo();
     glare_series(
         &config,
         FrameSource::Scene(Box::new(scene)),

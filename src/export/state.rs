@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::error::Error;
-use crate::resources::FrameState;
+use crate::eye::resources::FrameState;
 
 /// The CSV header, with units in the column names.
 pub const CSV_HEADER: &str = "frame,time_s,pupil_mm,pupil_mean_mm,input_cd_m2,adaptation_cd_m2,upper_lid_mm,\
@@ -174,7 +174,7 @@ pub struct StateLog {
 impl StateLog {
     /// Starts `path` (its temporary sibling is created now) for frames `start..end`.
     pub fn create(path: &Path, start: u64, end: u64) -> Result<Self, Error> {
-        let tmp = crate::io::temp_path(path);
+        let tmp = crate::io::atomic::temp_path(path);
         let file = std::fs::File::create(&tmp).map_err(|source| Error::Write {
             path: path.to_path_buf(),
             source,

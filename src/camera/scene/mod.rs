@@ -6,12 +6,14 @@
 //! mesh's `emission_scale`). Paths in a scene file are relative to the file. Errors name the file and,
 //! for text formats, the line.
 
+pub mod demo;
+
 use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::bvh::Triangle;
+use crate::camera::bvh::Triangle;
 use crate::error::Error;
 
 /// Which depth-of-field model the camera uses.
@@ -241,7 +243,7 @@ impl Scene {
     /// Loads `demo` (built in) or a scene file.
     pub fn load(name: &str) -> Result<Self, Error> {
         if name == "demo" {
-            return Ok(crate::demo_scene::demo());
+            return Ok(crate::camera::scene::demo::demo());
         }
         Self::load_from(Path::new(name), &|p: &Path| std::fs::read(p))
     }

@@ -395,7 +395,7 @@ pub fn resample_square(src: &[f32], w: usize, n: usize) -> Vec<f32> {
 
 /// Encodes an HDR RGB image (cd/m²) as a float32 EXR with frame attributes, in memory.
 pub fn hdr_exr_bytes(
-    image: &crate::render::HdrImage,
+    image: &crate::camera::render::HdrImage,
     frame: u64,
     time_s: f64,
     path: &Path,
@@ -429,7 +429,10 @@ pub fn hdr_exr_bytes(
 
 /// Reads an input frame for `apply`: OpenEXR (R, G, B channels, linear, taken as cd/m²), Radiance .hdr
 /// (linear, taken as cd/m²), or PNG/JPEG (sRGB-decoded to linear and scaled so 1.0 is `peak_cd_m2`).
-pub fn load_input_frame(path: &Path, peak_cd_m2: f64) -> Result<crate::render::HdrImage, Error> {
+pub fn load_input_frame(
+    path: &Path,
+    peak_cd_m2: f64,
+) -> Result<crate::camera::render::HdrImage, Error> {
     let is_exr = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
@@ -442,7 +445,7 @@ pub fn input_frame_from_source(
     is_exr: bool,
     peak_cd_m2: f64,
     path: &Path,
-) -> Result<crate::render::HdrImage, Error> {
+) -> Result<crate::camera::render::HdrImage, Error> {
     let bad = |m: String| {
         Error::Usage(format!(
             "{}: {}",
@@ -497,7 +500,7 @@ pub fn input_frame_from_source(
             "contains NaN, infinite or negative values: allowed finite radiance >= 0".into(),
         ));
     }
-    Ok(crate::render::HdrImage {
+    Ok(crate::camera::render::HdrImage {
         width: w,
         height: h,
         rgb,
@@ -519,7 +522,7 @@ mod tests {
 
     #[test]
     fn non_finite_frames_are_refused_not_written() {
-        let mut img = crate::render::HdrImage::new(4, 4);
+        let mut img = crate::camera::render::HdrImage::new(4, 4);
         img.rgb[5] = [0.0, f32::INFINITY, 0.0];
         let err = hdr_exr_bytes(&img, 3, 0.1, Path::new("frame_0003.exr"))
             .unwrap_err()

@@ -27,8 +27,8 @@
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
-use crate::spectrum::SpectralSample;
-use crate::sums::{dot32, sum_f64};
+use crate::spectral::spectrum::SpectralSample;
+use crate::util::sums::{dot32, sum_f64};
 
 /// Where output index k samples the source along one axis for one wavelength.
 #[derive(Clone, Debug, PartialEq)]

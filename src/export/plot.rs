@@ -7,9 +7,9 @@ use std::sync::Once;
 use plotters::prelude::*;
 
 use crate::error::Error;
-use crate::state::PlotEnvelope;
+use crate::export::state::PlotEnvelope;
 
-const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// One panel: title, y-axis label, and its lines (name, colour, points (time s, value)).
@@ -105,5 +105,5 @@ pub fn state_plot_png(states: &PlotEnvelope, path: &Path) -> Result<Vec<u8>, Err
         }
         root.present().map_err(|e| encode(&e))?;
     }
-    crate::image_io::png_rgb8(w, h, rgb, path)
+    crate::io::image::png_rgb8(w, h, rgb, path)
 }

@@ -22,7 +22,7 @@
 use glam::Vec3;
 use multiversion::multiversion;
 
-use crate::bvh::{Bvh, Hit, PreparedTriangle, Ray, SimdBox};
+use crate::camera::bvh::{Bvh, Hit, PreparedTriangle, Ray, SimdBox};
 
 /// Rays per packet.
 pub const LANES: usize = 16;

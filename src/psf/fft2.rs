@@ -123,7 +123,7 @@ impl Fft2 {
                     }
                 }
                 for (sum, out) in sums.iter_mut().zip(rows.chunks_exact(n)) {
-                    *sum = crate::sums::sum_f64(out);
+                    *sum = crate::util::sums::sum_f64(out);
                 }
             });
         self.row_power.iter().sum()

@@ -6,11 +6,11 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::composite::{Composite, SourceFrame};
+use crate::camera::render::{HdrImage, Renderer};
 use crate::config::Config;
 use crate::error::Error;
+use crate::glare::composite::{Composite, SourceFrame};
 use crate::psf::{Psf, insert_optics};
-use crate::render::{HdrImage, Renderer};
 use crate::schedule::Simulation;
 use crate::systems::{compute_psf, convolve_glare, integrate_spectrum, rasterise_aperture};
 
@@ -108,10 +108,10 @@ pub fn time_stages(
         }),
     );
     // Ray casting the demo scene at the same size, one sample per pixel.
-    let mut scene = crate::demo_scene::demo();
+    let mut scene = crate::camera::scene::demo::demo();
     scene.camera.width = width as u32;
     scene.camera.height = height as u32;
-    let view = crate::camera::CameraView::at(&scene.camera, 0.0, None, None);
+    let view = crate::camera::view::CameraView::at(&scene.camera, 0.0, None, None);
     let renderer = Renderer::new(scene);
     let mut frame = HdrImage::new(width, height);
     push(
