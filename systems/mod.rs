@@ -24,7 +24,7 @@ pub use compute_psf::compute_psf;
 pub use convolve_glare::convolve_glare;
 pub use draw_static_parts::draw_static_parts;
 pub use drift_vitreous::drift_vitreous;
-pub use follow_luminance::{LuminanceSchedule, follow_luminance};
+pub use follow_luminance::follow_luminance;
 pub use integrate_spectrum::integrate_spectrum;
 pub use move_eyelids::move_eyelids;
 pub use move_lens_particles::move_lens_particles;

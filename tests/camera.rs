@@ -844,7 +844,7 @@ fn eye_mode_closes_the_loop_scene_to_pupil() {
     let config = eyeglare::Config::default();
     let mut sim = eyeglare::Simulation::new(&config);
     sim.world
-        .remove_resource::<eyeglare::systems::LuminanceSchedule>();
+        .remove_resource::<eyeglare::eye::resources::LuminanceSchedule>();
     sim.world
         .insert_resource(RenderTarget::new(Renderer::new(scene), 1));
     sim.world

@@ -6,10 +6,10 @@ mod common;
 use bevy_ecs::prelude::*;
 use common::{bare_world, power_spectrum, schedule_with};
 use eyeglare::config::Config;
+use eyeglare::dynamics::lens::bilinear_position_mm;
+use eyeglare::dynamics::lens::{integrate_grid, potential_energy};
 use eyeglare::eye::components::{Accommodation, LensGrid, LensParticle};
-use eyeglare::eye::spawn::lens_grid_bundle;
-use eyeglare::systems::move_lens_particles::bilinear_position_mm;
-use eyeglare::systems::step_lens_springs::{integrate_grid, potential_energy};
+use eyeglare::schedule::spawn::lens_grid_bundle;
 use eyeglare::systems::{move_lens_particles, step_lens_springs};
 use glam::DVec2;
 

@@ -5,11 +5,11 @@ mod common;
 use bevy_ecs::prelude::*;
 use common::{bare_world, mean_sd, power_spectrum, schedule_with};
 use eyeglare::config::{Config, PupilModel};
+use eyeglare::dynamics::pupil::{mean_diameter_mm, moon_spencer_mm};
 use eyeglare::eye::components::Pupil;
 use eyeglare::eye::resources::AdaptationInput;
-use eyeglare::eye::spawn::pupil_bundle;
+use eyeglare::schedule::spawn::pupil_bundle;
 use eyeglare::systems::step_pupil;
-use eyeglare::systems::step_pupil::{mean_diameter_mm, moon_spencer_mm};
 
 fn spawn_pupil(world: &mut World, config: &Config, seed: u64) -> Entity {
     let mut config = config.clone();

@@ -10,8 +10,8 @@ use eyeglare::eye::components::{
 };
 use eyeglare::eye::params::VitreousParams;
 use eyeglare::eye::resources::{AdaptationInput, EyeRng, LidSchedule};
-use eyeglare::eye::spawn::spawn_lids;
 use eyeglare::schedule::Simulation;
+use eyeglare::schedule::spawn::spawn_lids;
 use eyeglare::systems::{attach_eyelashes, drift_vitreous, move_eyelids};
 use glam::{DVec2, DVec3};
 

@@ -8,10 +8,10 @@
 //! give cornea 25–30 %, lens 40 %, vitreous 10 %, retina 20 %; eyelashes vary.
 
 use crate::config::Config;
+use crate::dynamics::pupil::mean_diameter_mm;
 use crate::error::Error;
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
-use crate::systems::step_pupil::mean_diameter_mm;
 
 /// The parts of the budget, in print order.
 pub const PARTS: [&str; 5] = ["eyelashes", "cornea", "lens", "vitreous", "retina"];

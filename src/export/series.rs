@@ -311,7 +311,7 @@ pub fn glare_series(
             sim = Simulation::new(&config);
             if camera.eye_mode {
                 sim.world
-                    .remove_resource::<crate::systems::LuminanceSchedule>();
+                    .remove_resource::<crate::eye::resources::LuminanceSchedule>();
             }
             sim.world
                 .insert_resource(RenderTarget::new(renderer, config.run.seed));

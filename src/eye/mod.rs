@@ -1,8 +1,7 @@
 //! The eye as ECS data: its parts as components ([`components`]), the world's shared state as resources
-//! ([`resources`]), the derived constants of each model ([`params`]), and the spawning of one eye from a
-//! config ([`spawn`]).
+//! ([`resources`]) and the derived constants of each model ([`params`]). The
+//! entities are spawned from a config in [`crate::schedule::spawn`].
 
 pub mod components;
 pub mod params;
 pub mod resources;
-pub mod spawn;

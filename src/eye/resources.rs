@@ -199,3 +199,23 @@ pub struct Warnings {
     /// Whether the defocus phase-aliasing warning has been raised.
     pub phase_aliasing: bool,
 }
+
+/// A piecewise-constant field luminance over time, from the config's `[adaptation]` table.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct LuminanceSchedule {
+    /// Luminance before the first step, cd/m².
+    pub initial_cd_m2: f64,
+    /// (time in s, luminance in cd/m²) in time order.
+    pub steps: Vec<(f64, f64)>,
+}
+
+impl LuminanceSchedule {
+    /// The field luminance at time `t_s`, cd/m².
+    pub fn at(&self, t_s: f64) -> f64 {
+        self.steps
+            .iter()
+            .take_while(|(t, _)| *t <= t_s)
+            .last()
+            .map_or(self.initial_cd_m2, |s| s.1)
+    }
+}

@@ -5,12 +5,14 @@
 //! and deterministic, so a run that starts at frame k fast-forwards through frames 0..k (dynamics only) and
 //! reaches exactly the state an uninterrupted run has at k.
 
+pub mod spawn;
+
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleLabel;
 
 use crate::config::Config;
 use crate::eye::resources::FrameState;
-use crate::eye::spawn::spawn_eye;
+use crate::schedule::spawn::spawn_eye;
 use crate::systems::*;
 
 /// The stages of a frame, in order.

@@ -14,13 +14,13 @@ use rand::RngExt;
 use rand::rngs::Xoshiro256PlusPlus;
 
 use crate::config::{Config, ParticleLayerConfig};
+use crate::dynamics::lids::poisson_wait_s;
+use crate::dynamics::pupil::mean_diameter_mm;
+use crate::dynamics::vitreous::next_saccade_wait_s;
 use crate::eye::components::*;
 use crate::eye::params::{EyeGeometry, LensParams, LidParams, PupilParams, VitreousParams};
+use crate::eye::resources::LuminanceSchedule;
 use crate::eye::resources::{AdaptationInput, EyeRng, FrameState, LidSchedule, SimClock, Stream};
-use crate::systems::LuminanceSchedule;
-use crate::systems::drift_vitreous::next_saccade_wait_s;
-use crate::systems::move_eyelids::poisson_wait_s;
-use crate::systems::step_pupil::mean_diameter_mm;
 use crate::util::noise::SparseNoise;
 
 /// Spawns the eye described by `config` into `world` and inserts the simulation resources.
