@@ -10,9 +10,9 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::camera::scene::luminance;
 use crate::glare::composite::{Composite, SourceFrame};
 use crate::psf::Psf;
+use crate::util::colour::luminance;
 
 /// Composites this frame's glare.
 pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: ResMut<Composite>) {

@@ -28,9 +28,9 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn steady_state_frames_do_not_allocate() {
-    use eyeglare::camera::render::HdrImage;
     use eyeglare::glare::composite::{Composite, SourceFrame};
     use eyeglare::psf::{Psf, insert_optics};
+    use eyeglare::util::image::HdrImage;
     let mut config = eyeglare::Config::default();
     config.aperture.grid = 128;
     let mut sim = eyeglare::Simulation::new(&config);

@@ -3,9 +3,10 @@
 
 use eyeglare::camera::bvh::{Bvh, Ray, Triangle, brute_force_closest, intersect};
 use eyeglare::camera::packet::{LANES, RayPacket};
-use eyeglare::camera::render::{HdrImage, Renderer, sample_position};
+use eyeglare::camera::render::{Renderer, sample_position};
 use eyeglare::camera::scene::{CameraConfig, LensModel, Light, LightKind, Material, Scene, Sky};
 use eyeglare::camera::view::CameraView;
+use eyeglare::util::image::HdrImage;
 use glam::Vec3;
 use proptest::prelude::*;
 

@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use bevy_ecs::prelude::*;
-use eyeglare::camera::render::HdrImage;
 use eyeglare::config::GlareConfig;
 use eyeglare::glare::composite::{Composite, SourceFrame};
 use eyeglare::glare::convolve::{
@@ -13,6 +12,7 @@ use eyeglare::glare::convolve::{
 };
 use eyeglare::psf::Psf;
 use eyeglare::systems::convolve_glare;
+use eyeglare::util::image::HdrImage;
 
 fn lcg(s: &mut u64) -> f32 {
     *s = s

@@ -8,9 +8,9 @@
 use std::time::Duration;
 
 use criterion::Criterion;
-use eyeglare::camera::render::HdrImage;
 use eyeglare::glare::composite::{Composite, SourceFrame};
 use eyeglare::psf::{Psf, insert_optics};
+use eyeglare::util::image::HdrImage;
 use eyeglare::{Config, Simulation};
 
 /// Whether `EYEGLARE_BENCH_QUICK` is set (to anything but `0`).

@@ -6,13 +6,14 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
-use crate::camera::render::{HdrImage, Renderer};
+use crate::camera::render::Renderer;
 use crate::config::Config;
 use crate::error::Error;
 use crate::glare::composite::{Composite, SourceFrame};
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
 use crate::systems::{compute_psf, convolve_glare, integrate_spectrum, rasterise_aperture};
+use crate::util::image::HdrImage;
 
 /// One row of the table: stage name and median seconds per frame.
 pub struct Timing {

@@ -18,42 +18,12 @@ use rayon::prelude::*;
 
 use crate::camera::bvh::{Bvh, Hit, Ray};
 use crate::camera::packet::{LANES, RayPacket};
-use crate::camera::scene::{LightKind, Scene, luminance, unit_luminance};
+use crate::camera::scene::{LightKind, Scene};
 use crate::camera::view::{CameraView, concentric_disc};
+use crate::util::colour::unit_luminance;
+use crate::util::image::HdrImage;
 use crate::util::noise::splitmix64;
 use multiversion::multiversion;
-
-/// A scene-linear RGB image, row-major, row 0 at the top, in cd/m².
-#[derive(Clone, Debug, PartialEq)]
-pub struct HdrImage {
-    /// Width, pixels.
-    pub width: usize,
-    /// Height, pixels.
-    pub height: usize,
-    /// Pixels.
-    pub rgb: Vec<[f32; 3]>,
-}
-
-impl HdrImage {
-    /// A black image.
-    pub fn new(width: usize, height: usize) -> Self {
-        Self {
-            width,
-            height,
-            rgb: vec![[0.0; 3]; width * height],
-        }
-    }
-
-    /// Log-average luminance exp(mean ln(10⁻⁴ + Y)), cd/m² (the adaptation luminance of the field).
-    pub fn log_average_luminance(&self) -> f64 {
-        let sum: f64 = self
-            .rgb
-            .iter()
-            .map(|p| (1e-4 + f64::from(luminance(Vec3::from(*p)))).ln())
-            .sum();
-        (sum / self.rgb.len().max(1) as f64).exp()
-    }
-}
 
 /// A scene ready to render: its BVH and shading data.
 pub struct Renderer {

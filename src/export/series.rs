@@ -12,7 +12,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use crate::app::cli::run_json;
-use crate::camera::render::{HdrImage, RenderTarget, Renderer};
+use crate::camera::render::{RenderTarget, Renderer};
 use crate::camera::scene::Scene;
 use crate::config::Config;
 use crate::error::Error;
@@ -27,6 +27,7 @@ use crate::io::image::{
 };
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
+use crate::util::image::HdrImage;
 
 /// How a sequence treats its output folder and which frames it writes.
 #[derive(Clone, Debug, Default)]

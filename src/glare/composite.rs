@@ -3,9 +3,9 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::camera::render::HdrImage;
 use crate::config::GlareConfig;
 use crate::glare::convolve::{Convolver, KernelResampler, kernel_radius};
+use crate::util::image::HdrImage;
 
 /// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
 #[derive(Resource, Clone, Debug)]

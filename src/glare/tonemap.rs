@@ -6,7 +6,7 @@
 //! then sRGB encoding.
 
 use crate::config::{ToneCurve, TonemapConfig};
-use crate::io::image::srgb_encode;
+use crate::util::colour::srgb_encode;
 
 /// The exposure scale for a config and an adaptation luminance in cd/m².
 pub fn exposure_scale(config: &TonemapConfig, adaptation_cd_m2: f64) -> f32 {

@@ -13,6 +13,7 @@ use exr::prelude::*;
 use std::result::Result;
 
 use crate::error::Error;
+use crate::util::colour::{srgb_decode, srgb_encode};
 
 /// Header values written into every PSF EXR.
 #[derive(Clone, Debug, PartialEq)]
@@ -184,16 +185,6 @@ pub fn png_grey16(n: usize, values: &[f32], path: &Path) -> Result<Vec<u8>, Erro
     let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(n as u32, n as u32, data)
         .ok_or_else(|| encode("pixel buffer size".into()))?;
     encode_png(&img, path)
-}
-
-/// sRGB encoding of a linear value in 0..=1.
-pub fn srgb_encode(v: f32) -> f32 {
-    let v = v.clamp(0.0, 1.0);
-    if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    }
 }
 
 /// A log-scaled preview of RGB planes: each pixel maps log₁₀(v / peak) over `decades` decades to 0..=1
@@ -395,7 +386,7 @@ pub fn resample_square(src: &[f32], w: usize, n: usize) -> Vec<f32> {
 
 /// Encodes an HDR RGB image (cd/m²) as a float32 EXR with frame attributes, in memory.
 pub fn hdr_exr_bytes(
-    image: &crate::camera::render::HdrImage,
+    image: &crate::util::image::HdrImage,
     frame: u64,
     time_s: f64,
     path: &Path,
@@ -432,7 +423,7 @@ pub fn hdr_exr_bytes(
 pub fn load_input_frame(
     path: &Path,
     peak_cd_m2: f64,
-) -> Result<crate::camera::render::HdrImage, Error> {
+) -> Result<crate::util::image::HdrImage, Error> {
     let is_exr = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
@@ -445,7 +436,7 @@ pub fn input_frame_from_source(
     is_exr: bool,
     peak_cd_m2: f64,
     path: &Path,
-) -> Result<crate::camera::render::HdrImage, Error> {
+) -> Result<crate::util::image::HdrImage, Error> {
     let bad = |m: String| {
         Error::Usage(format!(
             "{}: {}",
@@ -500,20 +491,11 @@ pub fn input_frame_from_source(
             "contains NaN, infinite or negative values: allowed finite radiance >= 0".into(),
         ));
     }
-    Ok(crate::camera::render::HdrImage {
+    Ok(crate::util::image::HdrImage {
         width: w,
         height: h,
         rgb,
     })
-}
-
-/// sRGB decoding of an encoded value in 0..=1 to linear.
-pub fn srgb_decode(v: f32) -> f32 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 #[cfg(test)]
@@ -522,7 +504,7 @@ mod tests {
 
     #[test]
     fn non_finite_frames_are_refused_not_written() {
-        let mut img = crate::camera::render::HdrImage::new(4, 4);
+        let mut img = crate::util::image::HdrImage::new(4, 4);
         img.rgb[5] = [0.0, f32::INFINITY, 0.0];
         let err = hdr_exr_bytes(&img, 3, 0.1, Path::new("frame_0003.exr"))
             .unwrap_err()

@@ -215,18 +215,6 @@ pub struct Scene {
     pub camera: CameraConfig,
 }
 
-/// Luminance of linear Rec. 709 RGB.
-pub fn luminance(rgb: Vec3) -> f32 {
-    0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z
-}
-
-/// A colour rescaled to luminance 1 (black stays black).
-pub fn unit_luminance(c: [f32; 3]) -> Vec3 {
-    let v = Vec3::from(c);
-    let y = luminance(v);
-    if y > 0.0 { v / y } else { Vec3::ZERO }
-}
-
 /// Reads a whole file: how a scene reaches its scene file, OBJs and MTLs.
 pub type FileReader = dyn Fn(&Path) -> std::io::Result<Vec<u8>>;
 
