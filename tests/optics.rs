@@ -481,15 +481,15 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
     let mut config = Config::default();
     config.aperture.grid = 128;
     config.run.seed = 42;
-    let options = eyeglare::export::series::RunOptions {
+    let options = eyeglare::export::frames::RunOptions {
         quiet: true,
         ..Default::default()
     };
-    eyeglare::export::series::psf_series(
+    eyeglare::export::psf_series::psf_series(
         &config,
         3,
         &dir,
-        eyeglare::export::series::PsfOptions::default(),
+        eyeglare::export::psf_series::PsfOptions::default(),
         &options,
     )
     .unwrap();

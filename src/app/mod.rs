@@ -1,6 +1,7 @@
-//! The command-line tool: argument parsing and one function per command ([`cli`]), the per-stage timing
+//! The command-line tool: argument parsing ([`cli`]) and one function per command ([`commands`]), the per-stage timing
 //! of `eyeglare bench` ([`stage_timing`]) and the scatter budget ([`scatter`]).
 
 pub mod cli;
+pub mod commands;
 pub mod scatter;
 pub mod stage_timing;

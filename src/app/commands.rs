@@ -1,0 +1,266 @@
+//! One function per command of the command line; [`super::cli`] parses the arguments and dispatches here.
+
+use std::path::{Path, PathBuf};
+
+use super::cli::{
+    ApplyArgs, BenchArgs, BudgetArgs, PsfArgs, RenderArgs, SimulateArgs, cli_error, resolve,
+    run_options,
+};
+use crate::config::Config;
+use crate::error::Error;
+use crate::export::frames::RunOptions;
+use crate::export::glare_series::{FrameSource, GlareOptions, glare_series};
+use crate::export::plot::state_plot_png;
+use crate::export::psf_series::{PsfOptions, psf_series};
+use crate::export::record::RunRecord;
+use crate::export::state::{PlotEnvelope, to_csv};
+use crate::eye::resources::FrameState;
+use crate::io::atomic::{prepare_output_dir, write_atomic};
+use crate::schedule::Simulation;
+
+/// `eyeglare simulate`: the dynamics only, into state.csv, state.png and run.json.
+pub(super) fn simulate(args: &SimulateArgs) -> Result<(), Error> {
+    let (config, frames) = resolve(&args.run)?;
+    write_simulation(&config, frames, &args.out, args.force, args.run.quiet)
+}
+
+/// `eyeglare psf`: a PSF time series.
+pub(super) fn psf(args: &PsfArgs) -> Result<(), Error> {
+    let (mut config, frames) = resolve(&args.run)?;
+    if let Some(grid) = args.grid {
+        config.aperture.grid = grid;
+        config.validate().map_err(|e| Error::Config {
+            file: "--grid".into(),
+            source: e,
+        })?;
+    }
+    if let Some(path) = &args.aperture {
+        config.aperture.image = Some(path.display().to_string());
+    }
+    let options = run_options(&args.out, args.run.quiet, frames)?;
+    psf_series(
+        &config,
+        frames,
+        &args.out.out,
+        PsfOptions {
+            mono: args.mono,
+            save_aperture: args.save_aperture,
+        },
+        &options,
+    )
+}
+
+/// `eyeglare render`: a scene ray cast, with each frame's glare.
+pub(super) fn render(args: &RenderArgs) -> Result<(), Error> {
+    let (config, frames) = resolve(&args.run)?;
+    let options = run_options(&args.out, args.run.quiet, frames)?;
+    let scene = crate::camera::scene::Scene::load(&args.scene)?;
+    let glare = GlareOptions {
+        no_glare: args.no_glare,
+        contact_sheet: false,
+    };
+    glare_series(
+        &config,
+        FrameSource::Scene(Box::new(scene)),
+        frames,
+        &args.out.out,
+        glare,
+        &options,
+    )
+}
+
+/// `eyeglare apply`: moving glare on an image or a folder of EXR frames.
+pub(super) fn apply(args: &ApplyArgs) -> Result<(), Error> {
+    let (config, frames) = resolve(&args.run)?;
+    if !(args.vfov_deg.is_finite() && (0.1..=170.0).contains(&args.vfov_deg)) {
+        return Err(cli_error(
+            "--vfov-deg",
+            "vfov_deg",
+            args.vfov_deg.to_string(),
+            "0.1..=170 (degrees)",
+        ));
+    }
+    if !(args.peak_luminance.is_finite() && (1e-6..=1e9).contains(&args.peak_luminance)) {
+        return Err(cli_error(
+            "--peak-luminance",
+            "peak_luminance",
+            args.peak_luminance.to_string(),
+            "1e-6..=1e9 (cd/m²)",
+        ));
+    }
+    let inputs = input_frames(&args.input)?;
+    // A sequence runs over its frames unless --frames says otherwise; a still becomes N frames.
+    let frames = if inputs.len() > 1 && args.run.frames.is_none() {
+        inputs.len() as u64
+    } else {
+        frames
+    };
+    let options = run_options(&args.out, args.run.quiet, frames)?;
+    let source = FrameSource::Images(inputs, args.vfov_deg, args.peak_luminance);
+    glare_series(
+        &config,
+        source,
+        frames,
+        &args.out.out,
+        GlareOptions {
+            no_glare: false,
+            contact_sheet: false,
+        },
+        &options,
+    )
+}
+
+/// `eyeglare scatter-budget`: each part's share of the light scattered out of the core.
+pub(super) fn scatter_budget(args: &BudgetArgs) -> Result<(), Error> {
+    let config = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    let (rows, core_px) = crate::app::scatter::scatter_budget(&config)?;
+    println!(
+        "scatter budget at {} x {} samples over {} mm, core radius {core_px:.2} samples (3 x 1.22 lambda/D)",
+        config.aperture.grid, config.aperture.grid, config.aperture.width_mm
+    );
+    println!("{:<10} {:>14} {:>8}", "part", "scattered", "share");
+    for r in rows {
+        println!(
+            "{:<10} {:>14.6e} {:>7.1} %",
+            r.part,
+            r.scattered,
+            100.0 * r.share
+        );
+    }
+    Ok(())
+}
+
+/// `eyeglare bench`: per-stage medians on this machine.
+pub(super) fn bench(args: &BenchArgs) -> Result<(), Error> {
+    let config = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    for (flag, v, lo, hi) in [
+        ("--width", args.width, 16, 16384),
+        ("--height", args.height, 16, 16384),
+        ("--runs", args.runs, 3, 1000),
+    ] {
+        if !(lo..=hi).contains(&v) {
+            return Err(cli_error(
+                flag,
+                flag.trim_start_matches("--"),
+                v.to_string(),
+                &format!("{lo}..={hi}"),
+            ));
+        }
+    }
+    let rows = crate::app::stage_timing::time_stages(&config, args.width, args.height, args.runs)?;
+    print!(
+        "{}",
+        crate::app::stage_timing::table(&rows, rayon::current_num_threads())
+    );
+    Ok(())
+}
+
+/// The input frames of `apply`: the file itself, or a folder's EXR files in name order.
+fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Error> {
+    if !input.is_dir() {
+        if !input.exists() {
+            return Err(Error::Read {
+                path: input.to_path_buf(),
+                source: std::io::Error::from(std::io::ErrorKind::NotFound),
+            });
+        }
+        return Ok(vec![input.to_path_buf()]);
+    }
+    let mut frames: Vec<PathBuf> = std::fs::read_dir(input)
+        .map_err(|e| Error::Read {
+            path: input.to_path_buf(),
+            source: e,
+        })?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")))
+        .collect();
+    frames.sort();
+    if frames.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: no .exr frames in the folder: allowed a folder of EXR frames",
+            input.display()
+        )));
+    }
+    Ok(frames)
+}
+
+/// Runs `frames` frames of dynamics and returns every frame's state.
+pub fn simulate_states(config: &Config, frames: u64) -> Vec<FrameState> {
+    let mut sim = Simulation::new(config);
+    (0..frames).map(|_| sim.step().clone()).collect()
+}
+
+fn write_simulation(
+    config: &Config,
+    frames: u64,
+    out: &Path,
+    force: bool,
+    quiet: bool,
+) -> Result<(), Error> {
+    prepare_output_dir(out, force)?;
+    let states = simulate_states(config, frames);
+    let csv_path = out.join("state.csv");
+    write_atomic(&csv_path, to_csv(&states).as_bytes())?;
+    let png_path = out.join("state.png");
+    write_atomic(
+        &png_path,
+        &state_plot_png(&PlotEnvelope::from_states(&states), &png_path)?,
+    )?;
+    let json_path = out.join("run.json");
+    write_atomic(
+        &json_path,
+        RunRecord::new("simulate", config, frames)
+            .to_json()
+            .as_bytes(),
+    )?;
+    if !quiet {
+        let last = states.last().expect("frames >= 1");
+        println!(
+            "simulated {frames} frames ({:.2} s at {} fps, seed {}): final pupil {:.3} mm",
+            last.time_s, config.run.fps, config.run.seed, last.pupil_mm
+        );
+        for path in [&csv_path, &png_path, &json_path] {
+            println!("  {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// The demo: the built-in night street, 2 s at 24 fps, 960 × 540, 512² PSFs, with glare, into `out`
+/// (replacing its own earlier output: the demo is reproducible), with a contact sheet.
+pub fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
+    let mut config = Config::default();
+    // Highlights roll off instead of clipping, so the glare reads on screen.
+    config.tonemap.curve = crate::config::ToneCurve::Filmic;
+    let frames = (2.0 * config.run.fps).round() as u64;
+    if !quiet {
+        println!(
+            "eyeglare demo: the night street through the default eye, {frames} frames at {} fps",
+            config.run.fps
+        );
+    }
+    let options = RunOptions {
+        force: true,
+        quiet,
+        ..Default::default()
+    };
+    let scene = crate::camera::scene::demo::demo();
+    glare_series(
+        &config,
+        FrameSource::Scene(Box::new(scene)),
+        frames,
+        out,
+        GlareOptions {
+            no_glare: false,
+            contact_sheet: true,
+        },
+        &options,
+    )
+}

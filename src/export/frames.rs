@@ -1,0 +1,128 @@
+//! The frame loop that every series shares: output folder, progress, resume and shards, and the run files
+//! (`state.csv`, `state.png`, `run.json`) written at the end.
+//!
+//! Every file is written atomically. A run refuses a non-empty output folder unless `force` (overwrite)
+//! or `resume` (keep frames whose files are all present, remove stale temporary files). Frames outside a
+//! `--frame-range A..B` shard, and frames a resumed run keeps, run the dynamics only (`Simulation::skip`),
+//! so the eye reaches each frame in exactly the state an uninterrupted run has there: shards and resumed
+//! runs write byte-identical frames. `state.csv`, `state.png` and `run.json` describe the frames of this
+//! run's range.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use crate::error::Error;
+use crate::export::files::{FrameFiles, FramePaths};
+use crate::export::plot::state_plot_png;
+use crate::export::record::RunRecord;
+use crate::export::state::StateLog;
+use crate::eye::resources::FrameState;
+use crate::io::atomic::write_atomic;
+use crate::schedule::Simulation;
+
+/// How a sequence treats its output folder and which frames it writes.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Overwrite files in a non-empty output folder.
+    pub force: bool,
+    /// Keep frames whose outputs are complete; write the rest.
+    pub resume: bool,
+    /// Print nothing but errors (no progress bar).
+    pub quiet: bool,
+    /// Only frames A..B (half-open).
+    pub range: Option<(u64, u64)>,
+}
+
+/// Prepares the output folder: created if missing; non-empty only with `force` or `resume`; stale
+/// temporary files of killed runs are removed.
+pub fn prepare_output(out: &Path, options: &RunOptions) -> Result<(), Error> {
+    crate::io::atomic::prepare_output_dir(out, options.force || options.resume)?;
+    if let Ok(entries) = std::fs::read_dir(out) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.contains(".tmp-") {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A progress bar with ETA on a terminal, hidden otherwise or when quiet.
+fn progress(frames: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(frames);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg} [{bar:40}] {pos}/{len} frames, {per_sec}, ETA {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// Runs frames 0..end of `sim`, writing frames in range whose [`FrameFiles`] are not all present (when
+/// resuming),
+/// and streams the states of the frames in range into `out/state.csv` (see [`StateLog`]).
+pub(crate) fn run_frames(
+    sim: &mut Simulation,
+    frames: u64,
+    out: &Path,
+    options: &RunOptions,
+    what: &str,
+    files: &FrameFiles,
+    mut prepare: impl FnMut(&mut Simulation, u64) -> Result<(), Error>,
+    mut write: impl FnMut(&mut Simulation, &FramePaths, u64, &FrameState) -> Result<(), Error>,
+) -> Result<StateLog, Error> {
+    let (start, end) = options.range.unwrap_or((0, frames));
+    let end = end.min(frames);
+    let bar = progress(end.saturating_sub(start), options.quiet, what);
+    let mut log = StateLog::create(&out.join("state.csv"), start, end)?;
+    for frame in 0..end {
+        let keep = frame < start || (options.resume && files.of(frame).complete());
+        prepare(sim, frame)?;
+        if keep {
+            let state = sim.skip();
+            if frame >= start {
+                log.push(state)?;
+            }
+        } else {
+            let state = sim.step().clone();
+            write(sim, &files.of(frame), frame, &state)?;
+            log.push(&state)?;
+        }
+        if frame >= start {
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    Ok(log)
+}
+
+/// Writes state.csv, state.png and run.json and returns their paths and the number of state rows.
+pub(crate) fn write_run_files(
+    out: &Path,
+    record: &RunRecord,
+    log: StateLog,
+) -> Result<(Vec<PathBuf>, u64), Error> {
+    let csv_path = out.join("state.csv");
+    let (envelope, rows) = log.finish()?;
+    let png_path = out.join("state.png");
+    if !envelope.is_empty() {
+        write_atomic(&png_path, &state_plot_png(&envelope, &png_path)?)?;
+    }
+    let json_path = out.join("run.json");
+    write_atomic(&json_path, record.to_json().as_bytes())?;
+    Ok((vec![csv_path, png_path, json_path], rows))
+}
+
+/// Prints the warnings the run collected (rim phase, …) to stderr.
+pub(crate) fn print_warnings(sim: &Simulation) {
+    if let Some(w) = sim.world.get_resource::<crate::eye::resources::Warnings>() {
+        for message in &w.messages {
+            eprintln!("eyeglare: warning: {message}");
+        }
+    }
+}

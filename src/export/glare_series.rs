@@ -1,0 +1,352 @@
+//! `eyeglare render`, `apply` and `demo`: frames ray cast or read, convolved with each frame's PSF, tone
+//! mapped and written.
+
+use std::path::{Path, PathBuf};
+
+use crate::camera::render::{RenderTarget, Renderer};
+use crate::camera::scene::Scene;
+use crate::config::Config;
+use crate::error::Error;
+use crate::export::contact::{contact_sheet, thumbnail};
+use crate::export::files::{FrameFiles, FramePaths};
+use crate::export::frames::{
+    RunOptions, prepare_output, print_warnings, run_frames, write_run_files,
+};
+use crate::export::psf_series::psf_header;
+use crate::export::record::{GlareRecord, RunRecord};
+use crate::eye::resources::FrameState;
+use crate::glare::composite::{Composite, SourceFrame};
+use crate::glare::tonemap::tone_map;
+use crate::io::atomic::write_atomic;
+use crate::io::image::{hdr_exr_bytes, png_rgb8, psf_exr_bytes};
+use crate::psf::{Psf, insert_optics};
+use crate::schedule::Simulation;
+use crate::util::image::HdrImage;
+
+/// Where a glare sequence's frames come from.
+pub enum FrameSource {
+    /// Ray-cast a scene (the camera may move; eye mode closes the pupil loop).
+    Scene(Box<Scene>),
+    /// Input images with their vertical field of view in degrees: one still (repeated) or a sequence.
+    Images(Vec<PathBuf>, f64, f64),
+}
+
+/// What a glare sequence writes per frame.
+#[derive(Clone, Copy, Debug)]
+pub struct GlareOptions {
+    /// Skip the glare (render only).
+    pub no_glare: bool,
+    /// Write the contact sheet (demo).
+    pub contact_sheet: bool,
+}
+
+/// A glare run once set up: the simulation with its resources, and the frames' size and inputs.
+struct GlareRun {
+    sim: Simulation,
+    /// The config with the eye-mode start adaptation resolved.
+    config: Config,
+    width: usize,
+    height: usize,
+    vfov_deg: f64,
+    /// Input frames (`apply`); empty for a ray-cast scene.
+    inputs: Vec<PathBuf>,
+    /// White of PNG/JPEG inputs, cd/m².
+    peak_cd_m2: f64,
+}
+
+/// Checks the memory estimate, builds the renderer or reads the first input frame, and inserts the
+/// simulation's camera, optics and composite resources.
+fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<GlareRun, Error> {
+    let mut config = config.clone();
+    let mut sim;
+    let (width, height, vfov, with_margin, inputs, peak) = match source {
+        FrameSource::Scene(scene) => {
+            let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+            let margin = config.glare.max_margin_px as usize;
+            let estimate = crate::export::memory::estimate_bytes(
+                &config,
+                Some((w, h, margin)),
+                scene.triangles.len(),
+            );
+            crate::export::memory::check_fits(estimate, "render")?;
+            let renderer = Renderer::new(*scene);
+            let camera = renderer.scene().camera.clone();
+            if camera.eye_mode {
+                // Start adapted to the scene's frame-0 field.
+                let view = crate::camera::view::CameraView::at(&camera, 0.0, Some(0.0), None);
+                config.adaptation.luminance_cd_m2 = crate::camera::render::probe_luminance(
+                    &renderer,
+                    &view,
+                    config.run.seed,
+                    0,
+                    &mut HdrImage::new(1, 1),
+                )
+                .clamp(1e-6, 1e9);
+            }
+            sim = Simulation::new(&config);
+            if camera.eye_mode {
+                sim.world
+                    .remove_resource::<crate::eye::resources::LuminanceSchedule>();
+            }
+            sim.world
+                .insert_resource(RenderTarget::new(renderer, config.run.seed));
+            (
+                camera.width as usize,
+                camera.height as usize,
+                f64::from(camera.vfov_deg),
+                true,
+                Vec::new(),
+                1.0,
+            )
+        }
+        FrameSource::Images(paths, vfov, peak) => {
+            let first = crate::io::image::load_input_frame(&paths[0], peak)?;
+            sim = Simulation::new(&config);
+            let (w, h) = (first.width, first.height);
+            sim.world.insert_resource(SourceFrame {
+                image: first,
+                margin: 0,
+            });
+            (w, h, vfov, false, paths, peak)
+        }
+    };
+    if !glare.no_glare {
+        if !inputs.is_empty() {
+            let estimate =
+                crate::export::memory::estimate_bytes(&config, Some((width, height, 0)), 0);
+            crate::export::memory::check_fits(estimate, "apply")?;
+        }
+        insert_optics(&mut sim.world, &config, false)?;
+        let (n, dpp) = {
+            let psf = sim.world.resource::<Psf>();
+            (psf.n, psf.degrees_per_pixel)
+        };
+        let composite = Composite::new(width, height, vfov, n, dpp, &config.glare, with_margin);
+        let margin = composite.margin;
+        sim.world.insert_resource(composite);
+        if let Some(mut target) = sim.world.get_resource_mut::<RenderTarget>() {
+            target.margin = margin as u32;
+        }
+    }
+    if sim.world.get_resource::<SourceFrame>().is_none() {
+        sim.world.insert_resource(SourceFrame {
+            image: HdrImage::new(1, 1),
+            margin: 0,
+        });
+    }
+    Ok(GlareRun {
+        sim,
+        config,
+        width,
+        height,
+        vfov_deg: vfov,
+        inputs,
+        peak_cd_m2: peak,
+    })
+}
+
+/// Loads frame `frame`'s input image into the `SourceFrame` when the run reads a sequence of them.
+fn load_input(
+    run_inputs: &[PathBuf],
+    peak: f64,
+    size: (usize, usize),
+    sim: &mut Simulation,
+    frame: u64,
+) -> Result<(), Error> {
+    if run_inputs.len() > 1 {
+        let (width, height) = size;
+        let path = &run_inputs[(frame as usize).min(run_inputs.len() - 1)];
+        let image = crate::io::image::load_input_frame(path, peak)?;
+        if (image.width, image.height) != (width, height) {
+            return Err(Error::Usage(format!(
+                "{}: size {}x{}: allowed the sequence's size {width}x{height}",
+                path.display(),
+                image.width,
+                image.height
+            )));
+        }
+        sim.world.resource_mut::<SourceFrame>().image = image;
+    }
+    Ok(())
+}
+
+/// Writes one frame's files: the image (EXR and tone-mapped PNG), its PSF and the glare alone; keeps a
+/// thumbnail for the contact sheet.
+struct FrameWriter<'a> {
+    config: &'a Config,
+    contact_sheet: bool,
+    thumbnails: Vec<(u64, Vec<u8>)>,
+}
+
+impl FrameWriter<'_> {
+    fn write(
+        &mut self,
+        sim: &Simulation,
+        paths: &FramePaths,
+        frame: u64,
+        state: &FrameState,
+    ) -> Result<(), Error> {
+        let frame_image: &HdrImage = match sim.world.get_resource::<Composite>() {
+            Some(c) => &c.output,
+            None => &sim.world.resource::<SourceFrame>().image,
+        };
+        write_atomic(
+            &paths.exr,
+            &hdr_exr_bytes(frame_image, frame, state.time_s, &paths.exr)?,
+        )?;
+        let ldr = tone_map(
+            &frame_image.rgb,
+            &self.config.tonemap,
+            state.adaptation_cd_m2,
+        );
+        if self.contact_sheet && frame % 6 == 0 {
+            self.thumbnails.push((
+                frame,
+                thumbnail(&ldr, frame_image.width, frame_image.height, 4),
+            ));
+        }
+        write_atomic(
+            &paths.png,
+            &png_rgb8(
+                frame_image.width as u32,
+                frame_image.height as u32,
+                ldr,
+                &paths.png,
+            )?,
+        )?;
+        if let Some(path) = &paths.psf {
+            let psf = sim.world.resource::<Psf>();
+            let [r, g, b] = &psf.rgb;
+            let header = psf_header(psf, state, frame, self.config.run.seed);
+            write_atomic(
+                path,
+                &psf_exr_bytes(psf.n, &[("R", r), ("G", g), ("B", b)], &header, path)?,
+            )?;
+        }
+        if let Some(path) = &paths.glare_only {
+            let only = glare_only(sim);
+            write_atomic(path, &hdr_exr_bytes(&only, frame, state.time_s, path)?)?;
+        }
+        Ok(())
+    }
+}
+
+/// The glare alone: the composite minus the source frame inside the margin.
+fn glare_only(sim: &Simulation) -> HdrImage {
+    let composite = sim.world.resource::<Composite>();
+    let source = sim.world.resource::<SourceFrame>();
+    let m = composite.margin;
+    let (w, h) = composite.size;
+    let mut only = HdrImage::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let s = source.image.rgb[(y + m) * source.image.width + x + m];
+            let o = composite.output.rgb[y * w + x];
+            only.rgb[y * w + x] = [o[0] - s[0], o[1] - s[1], o[2] - s[2]];
+        }
+    }
+    only
+}
+
+/// What a glare run adds to `run.json`.
+fn glare_record(run: &GlareRun, glare: GlareOptions) -> GlareRecord {
+    let composite = run.sim.world.get_resource::<Composite>();
+    let target = run.sim.world.get_resource::<RenderTarget>();
+    GlareRecord {
+        width: run.width,
+        height: run.height,
+        vfov_deg: run.vfov_deg,
+        glare: !glare.no_glare,
+        margin_px: composite.map(|c| c.margin),
+        psf_pixels_per_image_pixel: composite.map(|c| 1.0 / c.q),
+        kernel_side_px: composite.map(|c| 2 * c.r + 1),
+        camera: target.map(|t| t.renderer.scene().camera.clone()),
+        triangles: target.map(|t| t.renderer.scene().triangles.len()),
+        frames_ray_cast: target.map(|t| t.renders),
+    }
+}
+
+/// `eyeglare render`, `apply` and `demo`: frame_NNNN.exr (HDR, cd/m²) and .png, psf/psf_NNNN.exr,
+/// optional glare_NNNN.exr, state.csv, state.png, run.json (and the demo's contact.png).
+pub fn glare_series(
+    config: &Config,
+    source: FrameSource,
+    frames: u64,
+    out: &Path,
+    glare: GlareOptions,
+    options: &RunOptions,
+) -> Result<(), Error> {
+    let mut run = set_up(config, source, glare)?;
+    prepare_output(out, options)?;
+    if !glare.no_glare {
+        let psf_dir = out.join("psf");
+        std::fs::create_dir_all(&psf_dir).map_err(|e| Error::Write {
+            path: psf_dir.clone(),
+            source: e,
+        })?;
+    }
+    let files = FrameFiles::Glare {
+        out: out.to_path_buf(),
+        psf: !glare.no_glare,
+        glare_only: run.config.glare.write_glare_only,
+    };
+    let config = run.config.clone();
+    let mut writer = FrameWriter {
+        config: &config,
+        contact_sheet: glare.contact_sheet,
+        thumbnails: Vec::new(),
+    };
+    let (inputs, peak, size) = (&run.inputs, run.peak_cd_m2, (run.width, run.height));
+    let log = run_frames(
+        &mut run.sim,
+        frames,
+        out,
+        options,
+        "frames",
+        &files,
+        |sim, frame| load_input(inputs, peak, size, sim, frame),
+        |sim, paths, frame, state| writer.write(sim, paths, frame, state),
+    )?;
+    let record = RunRecord {
+        glare: Some(glare_record(&run, glare)),
+        ..RunRecord::new("render", &config, frames)
+    };
+    let (mut paths, rows) = write_run_files(out, &record, log)?;
+    if glare.contact_sheet && !writer.thumbnails.is_empty() {
+        let path = out.join("contact.png");
+        let (tw, th) = ((run.width / 4).max(1), (run.height / 4).max(1));
+        let sheet = contact_sheet(&writer.thumbnails, tw, th, 4);
+        write_atomic(
+            &path,
+            &png_rgb8(sheet.1 as u32, sheet.2 as u32, sheet.0, &path)?,
+        )?;
+        paths.push(path);
+    }
+    print_warnings(&run.sim);
+    if !options.quiet {
+        print_summary(out, &paths, rows, (run.width, run.height), glare.no_glare);
+    }
+    Ok(())
+}
+
+/// Prints what a glare run wrote.
+fn print_summary(
+    out: &Path,
+    paths: &[PathBuf],
+    rows: u64,
+    (width, height): (usize, usize),
+    no_glare: bool,
+) {
+    println!(
+        "{rows} frames, {width} x {height}, {}",
+        if no_glare { "no glare" } else { "with glare" }
+    );
+    println!(
+        "  {}/frame_NNNN.exr (+ .png){}",
+        out.display(),
+        if no_glare { "" } else { ", psf/psf_NNNN.exr" }
+    );
+    for p in paths {
+        println!("  {}", p.display());
+    }
+}

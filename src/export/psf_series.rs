@@ -1,0 +1,114 @@
+//! `eyeglare psf`: a time series of the eye's PSF, one EXR kernel and one log preview per frame.
+
+use std::path::Path;
+
+use crate::config::Config;
+use crate::error::Error;
+use crate::export::files::FrameFiles;
+use crate::export::frames::{
+    RunOptions, prepare_output, print_warnings, run_frames, write_run_files,
+};
+use crate::export::record::{PsfRecord, RunRecord};
+use crate::eye::resources::FrameState;
+use crate::io::atomic::write_atomic;
+use crate::io::image::{PsfHeader, log_preview, png_grey16, png_rgb8, psf_exr_bytes};
+use crate::psf::{Psf, insert_optics};
+use crate::schedule::Simulation;
+
+/// Options of a PSF time series.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PsfOptions {
+    /// Only the mono PSF (EXR channel Y).
+    pub mono: bool,
+    /// Also write aperture PNGs.
+    pub save_aperture: bool,
+}
+
+/// The EXR header of frame `frame`'s PSF.
+pub(crate) fn psf_header(psf: &Psf, state: &FrameState, frame: u64, seed: u64) -> PsfHeader {
+    PsfHeader {
+        degrees_per_pixel: psf.degrees_per_pixel,
+        wavelength_nm: psf.reference_nm,
+        frame,
+        time_s: state.time_s,
+        pupil_diameter_mm: state.pupil_mm,
+        seed,
+    }
+}
+
+/// `eyeglare psf`: psf_NNNN.exr and .png (+ aperture_NNNN.png), state.csv, state.png, run.json.
+pub fn psf_series(
+    config: &Config,
+    frames: u64,
+    out: &Path,
+    psf_options: PsfOptions,
+    options: &RunOptions,
+) -> Result<(), Error> {
+    crate::export::memory::check_fits(
+        crate::export::memory::estimate_bytes(config, None, 0),
+        "psf",
+    )?;
+    let mut sim = Simulation::new(config);
+    insert_optics(&mut sim.world, config, psf_options.mono)?;
+    prepare_output(out, options)?;
+    let files = FrameFiles::Psf {
+        out: out.to_path_buf(),
+        aperture: psf_options.save_aperture,
+    };
+    let log = run_frames(
+        &mut sim,
+        frames,
+        out,
+        options,
+        "psf",
+        &files,
+        |_, _| Ok(()),
+        |sim, paths, frame, state| {
+            let psf = sim.world.resource::<Psf>();
+            let n = psf.n;
+            let header = psf_header(psf, state, frame, config.run.seed);
+            let (exr_path, png_path) = (&paths.exr, &paths.png);
+            let (exr, preview) = if psf_options.mono {
+                let m = psf.mono.as_slice();
+                (
+                    psf_exr_bytes(n, &[("Y", m)], &header, exr_path)?,
+                    log_preview(n, [m, m, m], 6.0),
+                )
+            } else {
+                let [r, g, b] = &psf.rgb;
+                (
+                    psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, exr_path)?,
+                    log_preview(n, [r, g, b], 6.0),
+                )
+            };
+            write_atomic(exr_path, &exr)?;
+            write_atomic(png_path, &png_rgb8(n as u32, n as u32, preview, png_path)?)?;
+            if let Some(path) = &paths.aperture {
+                let grid = sim.world.resource::<crate::aperture::ApertureGrid>();
+                write_atomic(path, &png_grey16(n, &grid.transmission, path)?)?;
+            }
+            Ok(())
+        },
+    )?;
+    let dpp = sim.world.resource::<Psf>().degrees_per_pixel;
+    let record = RunRecord {
+        psf: Some(PsfRecord {
+            degrees_per_pixel: dpp,
+            mono: psf_options.mono,
+        }),
+        ..RunRecord::new("psf", config, frames)
+    };
+    let (paths, rows) = write_run_files(out, &record, log)?;
+    print_warnings(&sim);
+    if !options.quiet {
+        println!(
+            "{} PSFs, {} x {} samples, {dpp:.6} degrees per pixel, seed {}",
+            rows, config.aperture.grid, config.aperture.grid, config.run.seed
+        );
+        println!("  {}/psf_NNNN.exr (+ .png previews)", out.display());
+        for p in paths {
+            println!("  {}", p.display());
+        }
+    }
+    Ok(())
+}
