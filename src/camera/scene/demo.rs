@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 use crate::camera::bvh::Triangle;
-use crate::camera::scene::{CameraConfig, Light, LightKind, Material, Scene, Sky};
+use crate::camera::scene::types::{CameraConfig, Light, LightKind, Material, Scene, Sky};
 
 struct Builder {
     triangles: Vec<Triangle>,
