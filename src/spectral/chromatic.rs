@@ -1,4 +1,4 @@
-//! The chromatic PSF from one monochromatic PSF (Ritschel et al. 2009 §5; MODEL.md §4).
+//! The chromatic PSF from one monochromatic PSF (Ritschel et al. 2009, *Temporal Glare*, §5).
 //!
 //! The mono PSF F₀ is computed at λ₀ on an angular grid of spacing λ₀/L. At λ the pattern is
 //!   F_λ(x) = s²·F₀(s·x),   s = λ₀/λ,
@@ -24,193 +24,23 @@
 //! weights are divided by the total before any pixel is written: the colour PSF's luminance sums to 1
 //! without a pass over the planes.
 
-use glam::{DMat3, DVec3};
+use glam::DMat3;
 use rayon::prelude::*;
 
+use crate::spectral::backend::RowBackend;
+use crate::spectral::maps::{AxisMap, Footprints, energy_gain};
+use crate::spectral::rows::BLEND_PAD;
 use crate::spectral::spectrum::SpectralSample;
-use crate::util::sums::{dot32, sum_f64};
 
-/// Where output index k samples the source along one axis for one wavelength.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AxisMap {
-    /// Scale s = λ₀/λ.
-    pub scale: f64,
-    /// XYZ weight times s², per channel.
-    pub weight: [f32; 3],
-    /// First output index with a valid source sample.
-    pub lo: usize,
-    /// One past the last valid output index.
-    pub hi: usize,
-    /// Lower source index per output index (valid in lo..hi).
-    pub index: Vec<u32>,
-    /// Fraction toward index + 1 per output index.
-    pub frac: Vec<f32>,
-    /// Total bilinear weight A(j) each source index receives over all outputs.
-    pub received: Vec<f32>,
-    /// The footprint [first, end) along this axis: the source samples whose positions map into the
-    /// window [−½, N − ½] under x ↦ c + s(x − c).
-    pub footprint: (usize, usize),
-}
-
-impl AxisMap {
-    /// The map for a grid of side `n` and scale `s`.
-    pub fn new(n: usize, scale: f64, xyz: DVec3) -> Self {
-        let c = (n / 2) as f64;
-        let mut index = vec![0u32; n];
-        let mut frac = vec![0f32; n];
-        let mut received = vec![0f32; n];
-        let (mut lo, mut hi) = (n, 0);
-        for k in 0..n {
-            let x = c + scale * (k as f64 - c);
-            if x < 0.0 || x > (n - 1) as f64 {
-                continue;
-            }
-            let i = (x.floor() as usize).min(n - 2);
-            let f = x - i as f64;
-            index[k] = i as u32;
-            frac[k] = f as f32;
-            received[i] += (1.0 - f) as f32;
-            received[i + 1] += f as f32;
-            lo = lo.min(k);
-            hi = hi.max(k + 1);
-        }
-        let edge_lo = (c + scale * (-0.5 - c)).max(-0.5);
-        let edge_hi = (c + scale * ((n - 1) as f64 + 0.5 - c)).min(n as f64 - 0.5);
-        let first = edge_lo.ceil().max(0.0) as usize;
-        let end = (edge_hi.floor().max(0.0) as usize).min(n - 1) + 1;
-        let footprint = (first.min(end), end);
-        let s2 = scale * scale;
-        let weight = [
-            (xyz.x * s2) as f32,
-            (xyz.y * s2) as f32,
-            (xyz.z * s2) as f32,
-        ];
-        Self {
-            scale,
-            weight,
-            lo: lo.min(hi),
-            hi,
-            index,
-            frac,
-            received,
-            footprint,
-        }
-    }
-
-    /// The source index range [first, last] this map reads (empty maps read nothing).
-    pub fn source_range(&self) -> Option<(usize, usize)> {
-        (self.lo < self.hi).then(|| {
-            (
-                self.index[self.lo] as usize,
-                self.index[self.hi - 1] as usize + 1,
-            )
-        })
-    }
-}
-
-/// The oracle of the footprint energy: Σ of `mono` over the map's footprint square, one sample at a time.
-pub fn footprint_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
-    let (a, b) = map.footprint;
-    (a..b)
-        .flat_map(|i| (a..b).map(move |j| f64::from(mono[i * n + j])))
-        .sum()
-}
-
-/// Footprint energies of all wavelengths in one pass over the plane. The footprints are centred squares
-/// [a, b)²; their edges, sorted, cut every row into segments whose sums (f64) are prefix-summed per row,
-/// so a square's energy is Σ over its rows of one difference of prefixes. Rows run in parallel; each
-/// value comes from one fixed sequence of additions whatever the thread count.
-#[derive(Clone, Debug)]
-struct Footprints {
-    /// The sorted distinct footprint edges.
-    edges: Vec<usize>,
-    /// Per map, the positions of its edges a and b in `edges`.
-    at: Vec<(usize, usize)>,
-    /// Per row, the prefix sums of its segments (N × edges.len()).
-    prefix: Vec<f64>,
-}
-
-impl Footprints {
-    fn new(n: usize, maps: &[AxisMap]) -> Self {
-        let mut edges: Vec<usize> = maps
-            .iter()
-            .flat_map(|m| [m.footprint.0, m.footprint.1])
-            .collect();
-        edges.sort_unstable();
-        edges.dedup();
-        let at = maps
-            .iter()
-            .map(|m| {
-                let find = |e: usize| edges.binary_search(&e).expect("every edge is listed");
-                (find(m.footprint.0), find(m.footprint.1))
-            })
-            .collect();
-        let prefix = vec![0.0; n * edges.len()];
-        Self { edges, at, prefix }
-    }
-
-    /// The footprint energy of each map of `maps` (in order) for this frame's `mono`, into `out`.
-    fn energies(&mut self, mono: &[f32], n: usize, maps: &[AxisMap], out: &mut [f64]) {
-        let edges = &self.edges;
-        let e = edges.len();
-        if e == 0 {
-            out.fill(0.0);
-            return;
-        }
-        self.prefix
-            .par_chunks_mut(e)
-            .zip(mono.par_chunks(n))
-            .for_each(|(prefix, row)| {
-                let mut run = 0.0;
-                prefix[0] = 0.0;
-                for (k, pair) in edges.windows(2).enumerate() {
-                    run += sum_f64(&row[pair[0]..pair[1]]);
-                    prefix[k + 1] = run;
-                }
-            });
-        for ((energy, map), &(ea, eb)) in out.iter_mut().zip(maps).zip(&self.at) {
-            let (a, b) = map.footprint;
-            *energy = (a..b)
-                .map(|i| self.prefix[i * e + eb] - self.prefix[i * e + ea])
-                .sum();
-        }
-    }
-}
-
-/// The sum of one wavelength's point samples, Σᵢⱼ F₀[i, j] A(i) A(j) (without s²; 0 if it reads nothing):
-/// the oracle of [`sampled_energies`], one wavelength at a time.
-pub fn sampled_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
-    let Some((first, last)) = map.source_range() else {
-        return 0.0;
-    };
-    let received = &map.received[first..=last];
-    (first..=last)
-        .map(|i| {
-            f64::from(map.received[i])
-                * f64::from(dot32(&mono[i * n + first..=i * n + last], received))
-        })
-        .sum()
-}
-
-/// Row i's terms A(i) Σⱼ F₀[i, j] A(j) of every wavelength's sampled energy, into `terms` (one per map;
-/// 0 where the map does not read row i). Each row of `mono` is read once for all wavelengths.
-#[inline(always)]
-fn sampled_row_terms(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
-    for (term, map) in terms.iter_mut().zip(maps) {
-        *term = match map.source_range() {
-            Some((first, last)) if (first..=last).contains(&i) && map.received[i] != 0.0 => {
-                f64::from(map.received[i])
-                    * f64::from(dot32(&row[first..=last], &map.received[first..=last]))
-            }
-            _ => 0.0,
-        };
-    }
-}
+pub use crate::spectral::maps::{footprint_energy, sampled_energy};
+pub use crate::spectral::naive::rescale_naive;
 
 /// Every wavelength's sampled energy Σᵢⱼ F₀[i, j] A(i) A(j): rows in parallel (each row of `mono` read
 /// once for all wavelengths, its terms into `terms`, N × maps), then per wavelength the terms added in
-/// row order, so the bits do not depend on the thread count and equal [`sampled_energy`]'s.
+/// row order, so the bits do not depend on the thread count and equal [`sampled_energy`]'s; `backend` runs
+/// the rows.
 pub fn sampled_energies(
+    backend: RowBackend,
     mono: &[f32],
     n: usize,
     maps: &[AxisMap],
@@ -225,40 +55,11 @@ pub fn sampled_energies(
         .par_chunks_mut(l)
         .zip(mono.par_chunks(n))
         .enumerate()
-        .for_each(|(i, (terms, row))| row_terms(i, row, maps, terms));
+        .for_each(|(i, (terms, row))| backend.sampled_row_terms(i, row, maps, terms));
     for (k, energy) in out.iter_mut().enumerate() {
         *energy = terms.chunks_exact(l).map(|t| t[k]).sum();
     }
 }
-
-/// [`sampled_row_terms`] in the widest build this CPU runs (the same bits in every build).
-fn row_terms(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if let Some(avx512) = simd::Avx512::detect() {
-            return avx512.sampled_row_terms(i, row, maps, terms);
-        }
-        if let Some(avx2) = simd::Avx2::detect() {
-            return avx2.sampled_row_terms(i, row, maps, terms);
-        }
-    }
-    sampled_row_terms(i, row, maps, terms)
-}
-
-/// The energy gain of one wavelength: footprint energy over the sum of its point samples times s²
-/// (1 if it samples nothing).
-pub fn energy_gain(map: &AxisMap, sampled: f64, footprint: f64) -> f64 {
-    let sampled = sampled * map.scale * map.scale;
-    if sampled > 0.0 {
-        footprint / sampled
-    } else {
-        1.0
-    }
-}
-
-/// Samples past the end of each blended row, so that a 32-wide window starting at any index stays inside
-/// it (the AVX-512 build loads such windows; the lanes past the row are never selected).
-const BLEND_PAD: usize = 32;
 
 /// The scaled chromatic integrator: per-wavelength maps and the XYZ → RGB matrix, made once.
 #[derive(Clone, Debug)]
@@ -279,6 +80,8 @@ pub struct ScaledChromatic {
     terms: Vec<f64>,
     /// The footprint sums' tables.
     boxes: Footprints,
+    /// The build of the row loops, picked once in [`ScaledChromatic::new`].
+    pub backend: RowBackend,
     /// Per output row a blended source row, padded by [`BLEND_PAD`] ((N + 32) × N), so rows run in
     /// parallel without allocating.
     blend: Vec<f32>,
@@ -297,6 +100,7 @@ impl ScaledChromatic {
         let boxes = Footprints::new(n, &maps);
         Self {
             n,
+            backend: RowBackend::detect(),
             sampled: vec![0.0; maps.len()],
             footprints: vec![0.0; maps.len()],
             terms: vec![0.0; n * maps.len()],
@@ -320,7 +124,14 @@ impl ScaledChromatic {
         // each is one fixed sum).
         self.boxes
             .energies(mono, n, &self.maps, &mut self.footprints);
-        sampled_energies(mono, n, &self.maps, &mut self.terms, &mut self.sampled);
+        sampled_energies(
+            self.backend,
+            mono,
+            n,
+            &self.maps,
+            &mut self.terms,
+            &mut self.sampled,
+        );
         let mut luminance = 0.0f64;
         for (((g, map), &sampled), &footprint) in self
             .gains
@@ -338,7 +149,7 @@ impl ScaledChromatic {
                 *g = g.map(|w| (f64::from(w) / luminance) as f32);
             }
         }
-        let (maps, weights, m) = (&self.maps, &self.gains, &self.xyz_to_rgb);
+        let (maps, weights, m, backend) = (&self.maps, &self.gains, &self.xyz_to_rgb, self.backend);
         let [r_out, g_out, b_out] = rgb;
         // R, G and B rows accumulate X, Y and Z, converted in place at the end of each row.
         r_out
@@ -348,411 +159,21 @@ impl ScaledChromatic {
             .zip(self.blend.par_chunks_mut(n + BLEND_PAD))
             .enumerate()
             .for_each(|(row, (((x, y), z), scratch))| {
-                integrate_row(row, n, mono, maps, weights, m, [x, y, z], scratch);
+                backend.integrate_row(row, n, mono, maps, weights, m, [x, y, z], scratch);
             });
     }
 }
 
-/// One output row of [`ScaledChromatic::integrate`]: every wavelength's bilinear sample of `mono`
-/// accumulated as XYZ into `xyz` (three rows of N), then converted to RGB in place. `scratch` (N +
-/// [`BLEND_PAD`]) holds the vertically blended source row. Dispatches to the widest build this CPU runs:
-/// AVX-512 (sixteen samples per step, picked from a 32-sample window by a two-source permute), AVX2 (eight
-/// per step by a memory gather) or portable Rust; all do the same operations in the same order, so they
-/// give the same bits (Rust never fuses a multiply and an add on its own; tested).
-#[allow(clippy::too_many_arguments)]
-fn integrate_row(
-    row: usize,
-    n: usize,
-    mono: &[f32],
-    maps: &[AxisMap],
-    weights: &[[f32; 3]],
-    m: &[[f32; 3]; 3],
-    xyz: [&mut [f32]; 3],
-    scratch: &mut [f32],
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if let Some(avx512) = simd::Avx512::detect() {
-            avx512.integrate_row(row, n, mono, maps, weights, m, xyz, scratch);
-            return;
-        }
-        if let Some(avx2) = simd::Avx2::detect() {
-            avx2.integrate_row(row, n, mono, maps, weights, m, xyz, scratch);
-            return;
-        }
-    }
-    integrate_row_body(Portable, row, n, mono, maps, weights, m, xyz, scratch);
-}
-
-/// The horizontal half of one wavelength's row: for each output k, the blended row's bilinear sample
-/// v = b[j] + f·(b[j + 1] − b[j]) (j = `index[k]`, f = `frac[k]`) added to X, Y, Z with weights `w`.
-pub(crate) trait RowGather: Copy {
-    /// Accumulates; `index`, `frac` and the three rows have one length and every j + 1 < `blend.len()`.
-    fn gather_accumulate(
-        self,
-        blend: &[f32],
-        index: &[u32],
-        frac: &[f32],
-        w: [f32; 3],
-        xyz: [&mut [f32]; 3],
-    );
-}
-
-/// Plain Rust, one sample at a time.
-#[derive(Clone, Copy)]
-pub(crate) struct Portable;
-
-impl RowGather for Portable {
-    #[inline(always)]
-    fn gather_accumulate(
-        self,
-        blend: &[f32],
-        index: &[u32],
-        frac: &[f32],
-        [wx, wy, wz]: [f32; 3],
-        [xs, ys, zs]: [&mut [f32]; 3],
-    ) {
-        for ((((x, y), z), &j), &f) in xs
-            .iter_mut()
-            .zip(ys.iter_mut())
-            .zip(zs.iter_mut())
-            .zip(index)
-            .zip(frac)
-        {
-            let j = j as usize;
-            let (b0, b1) = (blend[j], blend[j + 1]);
-            let v = b0 + f * (b1 - b0);
-            *x += wx * v;
-            *y += wy * v;
-            *z += wz * v;
-        }
-    }
-}
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn integrate_row_body<G: RowGather>(
-    gather: G,
-    row: usize,
-    n: usize,
-    mono: &[f32],
-    maps: &[AxisMap],
-    weights: &[[f32; 3]],
-    m: &[[f32; 3]; 3],
-    xyz: [&mut [f32]; 3],
-    scratch: &mut [f32],
-) {
-    let [xs, ys, zs] = xyz;
-    xs.fill(0.0);
-    ys.fill(0.0);
-    zs.fill(0.0);
-    let blend = &mut scratch[..n + BLEND_PAD];
-    for (map, &w) in maps.iter().zip(weights) {
-        if row < map.lo || row >= map.hi {
-            continue;
-        }
-        // Vertical: blend the two source rows over the columns this wavelength reads.
-        let i0 = map.index[row] as usize;
-        let fy = map.frac[row];
-        let (j_lo, j_hi) = (
-            map.index[map.lo] as usize,
-            map.index[map.hi - 1] as usize + 2,
-        );
-        let top = &mono[i0 * n + j_lo..i0 * n + j_hi];
-        let bottom = &mono[(i0 + 1) * n + j_lo..(i0 + 1) * n + j_hi];
-        for ((out, &a), &b) in blend[j_lo..j_hi].iter_mut().zip(top).zip(bottom) {
-            *out = a + fy * (b - a);
-        }
-        // Horizontal: gather along the blended row and accumulate X, Y, Z.
-        let (lo, hi) = (map.lo, map.hi);
-        gather.gather_accumulate(
-            blend,
-            &map.index[lo..hi],
-            &map.frac[lo..hi],
-            w,
-            [&mut xs[lo..hi], &mut ys[lo..hi], &mut zs[lo..hi]],
-        );
-    }
-    for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
-        let (x, y, z) = (*r, *g, *b);
-        *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;
-        *g = m[1][0] * x + m[1][1] * y + m[1][2] * z;
-        *b = m[2][0] * x + m[2][1] * y + m[2][2] * z;
-    }
-}
-
-/// The AVX-512 and AVX2 builds of the row loops: the only unsafe code of the crate but for `main`'s
-/// signal set-up.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-mod simd {
-    use std::arch::x86_64::*;
-
-    use super::{AxisMap, Portable, RowGather, integrate_row_body};
-
-    /// A token type `$name` that only `detect` makes (proof that the CPU has `$feature`), and the
-    /// crate's generic hot loops compiled with that feature enabled.
-    macro_rules! simd_build {
-        ($name:ident, $feature:tt, $what:literal) => {
-            #[doc = concat!("Proof that this CPU has ", $what, ": only `detect` makes one.")]
-            #[derive(Clone, Copy)]
-            pub(crate) struct $name(());
-
-            impl $name {
-                #[doc = concat!("`Some` where the CPU has ", $what, ".")]
-                #[inline]
-                pub(crate) fn detect() -> Option<Self> {
-                    std::arch::is_x86_feature_detected!($feature).then_some(Self(()))
-                }
-
-                #[doc = concat!("[`super::sampled_row_terms`] compiled for ", $what, ".")]
-                #[inline]
-                pub(crate) fn sampled_row_terms(
-                    self,
-                    i: usize,
-                    row: &[f32],
-                    maps: &[AxisMap],
-                    terms: &mut [f64],
-                ) {
-                    #[target_feature(enable = $feature)]
-                    fn build(i: usize, row: &[f32], maps: &[AxisMap], terms: &mut [f64]) {
-                        super::sampled_row_terms(i, row, maps, terms)
-                    }
-                    // SAFETY: the token exists only where the CPU has the feature.
-                    unsafe { build(i, row, maps, terms) }
-                }
-
-                #[doc = concat!("[`super::integrate_row`] compiled for ", $what, ".")]
-                #[allow(clippy::too_many_arguments)]
-                #[inline]
-                pub(crate) fn integrate_row(
-                    self,
-                    row: usize,
-                    n: usize,
-                    mono: &[f32],
-                    maps: &[AxisMap],
-                    weights: &[[f32; 3]],
-                    m: &[[f32; 3]; 3],
-                    xyz: [&mut [f32]; 3],
-                    scratch: &mut [f32],
-                ) {
-                    #[target_feature(enable = $feature)]
-                    #[allow(clippy::too_many_arguments)]
-                    fn build(
-                        token: $name,
-                        row: usize,
-                        n: usize,
-                        mono: &[f32],
-                        maps: &[AxisMap],
-                        weights: &[[f32; 3]],
-                        m: &[[f32; 3]; 3],
-                        xyz: [&mut [f32]; 3],
-                        scratch: &mut [f32],
-                    ) {
-                        integrate_row_body(token, row, n, mono, maps, weights, m, xyz, scratch);
-                    }
-                    // SAFETY: the token exists only where the CPU has the feature.
-                    unsafe { build(self, row, n, mono, maps, weights, m, xyz, scratch) }
-                }
-            }
-        };
-    }
-
-    simd_build!(Avx2, "avx2", "AVX2");
-    simd_build!(Avx512, "avx512f", "AVX-512 F");
-
-    /// The one length of a row's index, fraction and X, Y, Z slices (panics if they differ: the SIMD
-    /// loops below index all five by it).
-    #[inline(always)]
-    fn common_length(index: &[u32], frac: &[f32], [xs, ys, zs]: [&[f32]; 3]) -> usize {
-        let len = index.len();
-        assert!(
-            frac.len() == len && xs.len() == len && ys.len() == len && zs.len() == len,
-            "row lengths differ"
-        );
-        len
-    }
-
-    /// The portable loop over outputs `span` of a row (the SIMD loops' tails and fallbacks).
-    #[inline(always)]
-    fn portable_span(
-        blend: &[f32],
-        index: &[u32],
-        frac: &[f32],
-        w: [f32; 3],
-        [xs, ys, zs]: [&mut [f32]; 3],
-        span: std::ops::Range<usize>,
-    ) {
-        Portable.gather_accumulate(
-            blend,
-            &index[span.clone()],
-            &frac[span.clone()],
-            w,
-            [&mut xs[span.clone()], &mut ys[span.clone()], &mut zs[span]],
-        );
-    }
-
-    /// Sixteen outputs at a time without a memory gather: the sources of sixteen consecutive outputs lie
-    /// in a window of 32 samples starting at the first one's index (for scales below 31/15 ≈ 2, which
-    /// covers every visible wavelength against any visible reference), so two 16-wide loads and a
-    /// two-source permute pick them. Blocks whose sources spread wider take the portable loop.
-    impl RowGather for Avx512 {
-        #[inline(always)]
-        fn gather_accumulate(
-            self,
-            blend: &[f32],
-            index: &[u32],
-            frac: &[f32],
-            w: [f32; 3],
-            [xs, ys, zs]: [&mut [f32]; 3],
-        ) {
-            let len = common_length(index, frac, [xs, ys, zs]);
-            let body = len / 16 * 16;
-            // SAFETY: AVX-512 F is present (`self` exists); index, frac and row loads and stores stay below
-            // `body` ≤ len of each slice; the window loads read blend[base .. base + 32], checked below
-            // against blend.len(); the permute only selects lanes of the loaded windows.
-            unsafe {
-                let (wx, wy, wz) = (
-                    _mm512_set1_ps(w[0]),
-                    _mm512_set1_ps(w[1]),
-                    _mm512_set1_ps(w[2]),
-                );
-                let one = _mm512_set1_epi32(1);
-                for o in (0..body).step_by(16) {
-                    let (base, last) = (index[o] as usize, index[o + 15] as usize);
-                    if last < base || last + 1 - base > 31 || base + 32 > blend.len() {
-                        portable_span(blend, index, frac, w, [xs, ys, zs], o..o + 16);
-                        continue;
-                    }
-                    let low = _mm512_loadu_ps(blend.as_ptr().add(base));
-                    let high = _mm512_loadu_ps(blend.as_ptr().add(base + 16));
-                    let j = _mm512_loadu_si512(index.as_ptr().add(o).cast());
-                    let rel = _mm512_sub_epi32(j, _mm512_set1_epi32(base as i32));
-                    let b0 = _mm512_permutex2var_ps(low, rel, high);
-                    let b1 = _mm512_permutex2var_ps(low, _mm512_add_epi32(rel, one), high);
-                    let f = _mm512_loadu_ps(frac.as_ptr().add(o));
-                    let v = _mm512_add_ps(b0, _mm512_mul_ps(f, _mm512_sub_ps(b1, b0)));
-                    for (row, wc) in [(&mut *xs, wx), (&mut *ys, wy), (&mut *zs, wz)] {
-                        let p = row.as_mut_ptr().add(o);
-                        _mm512_storeu_ps(
-                            p,
-                            _mm512_add_ps(_mm512_loadu_ps(p), _mm512_mul_ps(wc, v)),
-                        );
-                    }
-                }
-            }
-            portable_span(blend, index, frac, w, [xs, ys, zs], body..len);
-        }
-    }
-
-    impl RowGather for Avx2 {
-        #[inline(always)]
-        fn gather_accumulate(
-            self,
-            blend: &[f32],
-            index: &[u32],
-            frac: &[f32],
-            w: [f32; 3],
-            [xs, ys, zs]: [&mut [f32]; 3],
-        ) {
-            let len = common_length(index, frac, [xs, ys, zs]);
-            // Every gathered index j and j + 1 must lie in `blend` (and fit an i32).
-            let top = index.iter().copied().max().unwrap_or(0) as usize;
-            assert!(
-                top + 1 < blend.len() && blend.len() <= i32::MAX as usize,
-                "index {top} outside a blended row of {}",
-                blend.len()
-            );
-            let body = len / 8 * 8;
-            // SAFETY: AVX2 is present (`self` exists); the loads and stores stay below `body` ≤ len of
-            // each slice, and the gathers read blend[j] and blend[j + 1] with j + 1 < blend.len() (checked).
-            unsafe {
-                let (wx, wy, wz) = (
-                    _mm256_set1_ps(w[0]),
-                    _mm256_set1_ps(w[1]),
-                    _mm256_set1_ps(w[2]),
-                );
-                let b = blend.as_ptr();
-                for o in (0..body).step_by(8) {
-                    let j = _mm256_loadu_si256(index.as_ptr().add(o).cast());
-                    let b0 = _mm256_i32gather_ps::<4>(b, j);
-                    let b1 = _mm256_i32gather_ps::<4>(b.add(1), j);
-                    let f = _mm256_loadu_ps(frac.as_ptr().add(o));
-                    let v = _mm256_add_ps(b0, _mm256_mul_ps(f, _mm256_sub_ps(b1, b0)));
-                    for (row, wc) in [(&mut *xs, wx), (&mut *ys, wy), (&mut *zs, wz)] {
-                        let p = row.as_mut_ptr().add(o);
-                        _mm256_storeu_ps(
-                            p,
-                            _mm256_add_ps(_mm256_loadu_ps(p), _mm256_mul_ps(wc, v)),
-                        );
-                    }
-                }
-            }
-            portable_span(blend, index, frac, w, [xs, ys, zs], body..len);
-        }
-    }
-}
-
-/// The oracle: one bilinear sample of the mono PSF per output pixel and wavelength, in f64, each wavelength
-/// scaled so its samples sum to the mono PSF's energy inside its footprint; returns XYZ.
-pub fn rescale_naive(
-    mono: &[f32],
-    n: usize,
-    reference_nm: f64,
-    samples: &[SpectralSample],
-) -> [Vec<f64>; 3] {
-    let c = (n / 2) as f64;
-    let mut xyz = [vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]];
-    let at = |r: usize, k: usize| f64::from(mono[r * n + k]);
-    for s in samples {
-        let scale = reference_nm / s.nm;
-        let mut plane = vec![0.0; n * n];
-        for row in 0..n {
-            for col in 0..n {
-                let (y, x) = (c + scale * (row as f64 - c), c + scale * (col as f64 - c));
-                if x < 0.0 || y < 0.0 || x > (n - 1) as f64 || y > (n - 1) as f64 {
-                    continue;
-                }
-                let (i, j) = (
-                    (y.floor() as usize).min(n - 2),
-                    (x.floor() as usize).min(n - 2),
-                );
-                let (fy, fx) = (y - i as f64, x - j as f64);
-                plane[row * n + col] = scale
-                    * scale
-                    * ((1.0 - fy) * ((1.0 - fx) * at(i, j) + fx * at(i, j + 1))
-                        + fy * ((1.0 - fx) * at(i + 1, j) + fx * at(i + 1, j + 1)));
-            }
-        }
-        // Footprint: source samples whose position lies inside the window mapped back by 1/s.
-        let inside = |k: usize| {
-            let out = c + (k as f64 - c) / scale;
-            (-0.5..=n as f64 - 0.5).contains(&out)
-        };
-        let mut footprint = 0.0;
-        for i in (0..n).filter(|&i| inside(i)) {
-            for j in (0..n).filter(|&j| inside(j)) {
-                footprint += at(i, j);
-            }
-        }
-        let sampled: f64 = plane.iter().sum();
-        let gain = if sampled > 0.0 {
-            footprint / sampled
-        } else {
-            1.0
-        };
-        for (i, v) in plane.iter().enumerate() {
-            xyz[0][i] += s.xyz.x * gain * v;
-            xyz[1][i] += s.xyz.y * gain * v;
-            xyz[2][i] += s.xyz.z * gain * v;
-        }
-    }
-    xyz
-}
-
 #[cfg(test)]
 mod tests {
+    use glam::DVec3;
+
     use super::*;
+    use crate::spectral::maps::{energy_gain, footprint_energy, sampled_energy};
+    use crate::spectral::naive::rescale_naive;
+    use crate::spectral::rows::{Portable, RowGather, integrate_row_body, sampled_row_terms};
+    #[cfg(target_arch = "x86_64")]
+    use crate::spectral::simd;
 
     /// One row through `integrate_row_body` with the given gather.
     fn row_with<G: RowGather>(
@@ -892,7 +313,7 @@ mod tests {
             .collect();
         let mut terms = vec![0.0; n * maps.len()];
         let mut fast = vec![0.0; maps.len()];
-        sampled_energies(&mono, n, &maps, &mut terms, &mut fast);
+        sampled_energies(RowBackend::detect(), &mono, n, &maps, &mut terms, &mut fast);
         for (map, &fast) in maps.iter().zip(&fast) {
             assert_eq!(
                 fast.to_bits(),
@@ -907,7 +328,7 @@ mod tests {
             let mut portable = vec![0.0; maps.len()];
             sampled_row_terms(i, row, &maps, &mut portable);
             let mut dispatched = vec![0.0; maps.len()];
-            row_terms(i, row, &maps, &mut dispatched);
+            RowBackend::detect().sampled_row_terms(i, row, &maps, &mut dispatched);
             assert_eq!(portable, dispatched, "row {i}");
         }
     }

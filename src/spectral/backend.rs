@@ -1,0 +1,96 @@
+//! Which build runs the chromatic row loops, picked once per plan (as RustFFT's planner picks its
+//! AVX, SSE or scalar algorithms when a plan is made): AVX-512 (sixteen samples per step, picked from a
+//! 32-sample window by a two-source permute), AVX2 (eight per step by a memory gather) or portable Rust.
+//! All give the same bits.
+
+use crate::spectral::maps::AxisMap;
+use crate::spectral::rows::{Portable, integrate_row_body, sampled_row_terms};
+#[cfg(target_arch = "x86_64")]
+use crate::spectral::simd::{Avx2, Avx512};
+
+/// The build of the row loops that a plan uses.
+#[derive(Clone, Copy, Debug)]
+pub enum RowBackend {
+    /// Plain Rust, one sample at a time.
+    Portable,
+    /// AVX2 gathers (x86-64 CPUs with AVX2).
+    #[cfg(target_arch = "x86_64")]
+    Avx2(Avx2),
+    /// AVX-512 F permutes (x86-64 CPUs with AVX-512 F).
+    #[cfg(target_arch = "x86_64")]
+    Avx512(Avx512),
+}
+
+impl RowBackend {
+    /// The widest build this CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(token) = Avx512::detect() {
+                return RowBackend::Avx512(token);
+            }
+            if let Some(token) = Avx2::detect() {
+                return RowBackend::Avx2(token);
+            }
+        }
+        RowBackend::Portable
+    }
+
+    /// The build's name: `avx512`, `avx2` or `portable`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RowBackend::Portable => "portable",
+            #[cfg(target_arch = "x86_64")]
+            RowBackend::Avx2(_) => "avx2",
+            #[cfg(target_arch = "x86_64")]
+            RowBackend::Avx512(_) => "avx512",
+        }
+    }
+
+    /// [`sampled_row_terms`] in this build.
+    #[inline]
+    pub(crate) fn sampled_row_terms(
+        self,
+        i: usize,
+        row: &[f32],
+        maps: &[AxisMap],
+        terms: &mut [f64],
+    ) {
+        match self {
+            RowBackend::Portable => sampled_row_terms(i, row, maps, terms),
+            #[cfg(target_arch = "x86_64")]
+            RowBackend::Avx2(token) => token.sampled_row_terms(i, row, maps, terms),
+            #[cfg(target_arch = "x86_64")]
+            RowBackend::Avx512(token) => token.sampled_row_terms(i, row, maps, terms),
+        }
+    }
+
+    /// [`integrate_row_body`] in this build.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn integrate_row(
+        self,
+        row: usize,
+        n: usize,
+        mono: &[f32],
+        maps: &[AxisMap],
+        weights: &[[f32; 3]],
+        m: &[[f32; 3]; 3],
+        xyz: [&mut [f32]; 3],
+        scratch: &mut [f32],
+    ) {
+        match self {
+            RowBackend::Portable => {
+                integrate_row_body(Portable, row, n, mono, maps, weights, m, xyz, scratch)
+            }
+            #[cfg(target_arch = "x86_64")]
+            RowBackend::Avx2(token) => {
+                token.integrate_row(row, n, mono, maps, weights, m, xyz, scratch)
+            }
+            #[cfg(target_arch = "x86_64")]
+            RowBackend::Avx512(token) => {
+                token.integrate_row(row, n, mono, maps, weights, m, xyz, scratch)
+            }
+        }
+    }
+}
