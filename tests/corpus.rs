@@ -81,7 +81,7 @@ fn exr_with_window(x_max: i32, y_max: i32) -> Vec<u8> {
 fn valid_exr() -> Vec<u8> {
     let mut img = eyeglare::util::image::HdrImage::new(16, 16);
     img.rgb[40] = [1.0, 2.0, 3.0];
-    eyeglare::io::image::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap()
+    eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap()
 }
 
 #[test]

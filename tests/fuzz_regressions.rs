@@ -58,7 +58,7 @@ fn scene_crashes_are_errors() {
 fn image_crashes_are_errors() {
     for (input, data) in inputs("input_image") {
         let (first, file) = data.split_first().unwrap();
-        let result = eyeglare::io::image::input_frame_from_source(
+        let result = eyeglare::io::read::input_frame_from_source(
             &mut Cursor::new(file),
             first & 1 == 1,
             1000.0,
@@ -68,7 +68,7 @@ fn image_crashes_are_errors() {
     }
     for (input, data) in inputs("aperture") {
         let (first, file) = data.split_first().unwrap();
-        let result = eyeglare::io::image::aperture_from_source(
+        let result = eyeglare::io::read::aperture_from_source(
             &mut Cursor::new(file),
             first & 1 == 1,
             64,

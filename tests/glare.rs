@@ -455,7 +455,7 @@ fn apply_takes_exr_hdr_png_and_folders() {
         *p = [0.5, 0.5, 0.5];
     }
     img.rgb[20 * w + 30] = [5e4, 4e4, 3e4];
-    let exr = eyeglare::io::image::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap();
+    let exr = eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap();
     std::fs::write(base.join("still.exr"), &exr).unwrap();
     for k in 0..3 {
         std::fs::write(base.join("seq").join(format!("f{k}.exr")), &exr).unwrap();
@@ -515,8 +515,7 @@ fn apply_takes_exr_hdr_png_and_folders() {
             "{input}"
         );
         // The bright pixel's light spread to its neighbours.
-        let frame =
-            eyeglare::io::image::load_input_frame(&out.join("frame_0000.exr"), 1.0).unwrap();
+        let frame = eyeglare::io::read::load_input_frame(&out.join("frame_0000.exr"), 1.0).unwrap();
         assert!(
             frame.rgb[20 * w + 31][1] > frame.rgb[40 * w + 5][1],
             "{input}: no glare next to the light"

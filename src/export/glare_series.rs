@@ -18,7 +18,8 @@ use crate::eye::resources::FrameState;
 use crate::glare::composite::{Composite, SourceFrame};
 use crate::glare::tonemap::tone_map;
 use crate::io::atomic::write_atomic;
-use crate::io::image::{hdr_exr_bytes, png_rgb8, psf_exr_bytes};
+use crate::io::exr::{hdr_exr_bytes, psf_exr_bytes};
+use crate::io::png::png_rgb8;
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
 use crate::util::image::HdrImage;
@@ -100,7 +101,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
             )
         }
         FrameSource::Images(paths, vfov, peak) => {
-            let first = crate::io::image::load_input_frame(&paths[0], peak)?;
+            let first = crate::io::read::load_input_frame(&paths[0], peak)?;
             sim = Simulation::new(&config);
             let (w, h) = (first.width, first.height);
             sim.world.insert_resource(SourceFrame {
@@ -156,7 +157,7 @@ fn load_input(
     if run_inputs.len() > 1 {
         let (width, height) = size;
         let path = &run_inputs[(frame as usize).min(run_inputs.len() - 1)];
-        let image = crate::io::image::load_input_frame(path, peak)?;
+        let image = crate::io::read::load_input_frame(path, peak)?;
         if (image.width, image.height) != (width, height) {
             return Err(Error::Usage(format!(
                 "{}: size {}x{}: allowed the sequence's size {width}x{height}",

@@ -105,5 +105,5 @@ pub fn state_plot_png(states: &PlotEnvelope, path: &Path) -> Result<Vec<u8>, Err
         }
         root.present().map_err(|e| encode(&e))?;
     }
-    crate::io::image::png_rgb8(w, h, rgb, path)
+    crate::io::png::png_rgb8(w, h, rgb, path)
 }

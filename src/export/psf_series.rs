@@ -11,7 +11,8 @@ use crate::export::frames::{
 use crate::export::record::{PsfRecord, RunRecord};
 use crate::eye::resources::FrameState;
 use crate::io::atomic::write_atomic;
-use crate::io::image::{PsfHeader, log_preview, png_grey16, png_rgb8, psf_exr_bytes};
+use crate::io::exr::{PsfHeader, psf_exr_bytes};
+use crate::io::png::{log_preview, png_grey16, png_rgb8};
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
 

@@ -1,5 +1,7 @@
-//! Files in and out: atomic writes and output folders ([`atomic`]); EXR, PNG and input-image encoding and
-//! decoding ([`image`]). Nothing here knows the eye or the pipeline.
+//! Files in and out: atomic writes and output folders ([`atomic`]); EXR output ([`exr`]), PNG output ([`png`])
+//! and reading input images ([`read`]). Nothing here knows the eye or the pipeline.
 
 pub mod atomic;
-pub mod image;
+pub mod exr;
+pub mod png;
+pub mod read;

@@ -90,7 +90,7 @@ impl Optics {
         let samples = spectral_samples(&spectrum, &wavelengths_nm(&config.optics));
         let n = config.aperture.grid as usize;
         let user_image = match &config.aperture.image {
-            Some(path) => Some(crate::io::image::load_aperture_image(
+            Some(path) => Some(crate::io::read::load_aperture_image(
                 std::path::Path::new(path),
                 n,
             )?),

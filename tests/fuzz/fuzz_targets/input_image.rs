@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let is_exr = first & 1 == 1;
-    let result = eyeglare::io::image::input_frame_from_source(
+    let result = eyeglare::io::read::input_frame_from_source(
         &mut Cursor::new(file),
         is_exr,
         1000.0,

@@ -1,0 +1,266 @@
+//! Reading images: user aperture images (PNG or EXR, grey = amplitude transmission) and input frames for
+//! `apply` (EXR or Radiance `.hdr` in cd/m², PNG/JPEG sRGB-decoded), each checked for size before any
+//! pixel is allocated and for finite, non-negative values.
+
+use std::path::Path;
+
+use ::exr::prelude::*;
+use std::result::Result;
+
+use crate::error::Error;
+use crate::util::colour::srgb_decode;
+use crate::util::image::HdrImage;
+
+/// Largest image side accepted from a file.
+pub const MAX_IMAGE_SIDE: usize = 16384;
+
+/// Refuses an EXR whose header cannot be read or whose first layer is empty or larger than
+/// `MAX_IMAGE_SIDE`, before any pixel is decoded (no allocation from a hostile size field).
+/// Something an input image is read from: a buffered file, or bytes in memory (fuzz targets).
+pub trait ImageSource: std::io::BufRead + std::io::Seek {}
+impl<T: std::io::BufRead + std::io::Seek> ImageSource for T {}
+
+/// Opens `path` for reading as an [`ImageSource`].
+fn open_source(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> {
+    std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// Reads an EXR's header and refuses sides outside 1..=`MAX_IMAGE_SIDE` before any pixel is
+/// allocated; leaves `source` at its start.
+fn check_exr_size(
+    source: &mut dyn ImageSource,
+    bad: &dyn Fn(String) -> Error,
+    square: bool,
+) -> Result<(), Error> {
+    let meta = exr::meta::MetaData::read_from_buffered(&mut *source, false)
+        .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+    source
+        .rewind()
+        .map_err(|e| bad(format!("cannot rewind ({e})")))?;
+    let size = meta
+        .headers
+        .first()
+        .map(|h| h.layer_size)
+        .ok_or_else(|| bad("EXR without layers".into()))?;
+    if size.0 == 0 || size.1 == 0 || size.0 > MAX_IMAGE_SIDE || size.1 > MAX_IMAGE_SIDE {
+        return Err(bad(format!(
+            "size {}x{}: allowed sides 1..={MAX_IMAGE_SIDE}",
+            size.0, size.1
+        )));
+    }
+    if square && size.0 != size.1 {
+        return Err(not_square(size.0, size.1, bad));
+    }
+    Ok(())
+}
+
+fn not_square(w: usize, h: usize, bad: &dyn Fn(String) -> Error) -> Error {
+    bad(format!(
+        "size {w}x{h}: allowed a square image (it spans the square aperture grid)"
+    ))
+}
+
+/// Decodes a PNG, JPEG or Radiance HDR, refusing sides outside 1..=`MAX_IMAGE_SIDE` (and, with
+/// `square`, unequal sides) from its header, before decoding pixels: a small file declaring a huge image
+/// costs nothing. Returns the image and its detected format.
+fn decode_image(
+    source: &mut dyn ImageSource,
+    bad: &dyn Fn(String) -> Error,
+    square: bool,
+) -> Result<(image::DynamicImage, Option<image::ImageFormat>), Error> {
+    use image::ImageDecoder;
+    let reader = image::ImageReader::new(source)
+        .with_guessed_format()
+        .map_err(|e| bad(format!("cannot read ({e})")))?;
+    let format = reader.format();
+    let decoder = reader
+        .into_decoder()
+        .map_err(|e| bad(format!("not a readable image ({e})")))?;
+    let (w, h) = decoder.dimensions();
+    if w == 0 || h == 0 || w as usize > MAX_IMAGE_SIDE || h as usize > MAX_IMAGE_SIDE {
+        return Err(bad(format!(
+            "size {w}x{h}: allowed sides 1..={MAX_IMAGE_SIDE}"
+        )));
+    }
+    if square && w != h {
+        return Err(not_square(w as usize, h as usize, bad));
+    }
+    let img = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| bad(format!("not a readable image ({e})")))?;
+    Ok((img, format))
+}
+
+/// Reads a grey aperture image (PNG: luminance / max code; EXR: the Y channel, else R, else the first)
+/// and resamples it bilinearly to `n` × `n` over the whole grid. Values are clamped to 0..=1.
+pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
+    let is_exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    aperture_from_source(&mut open_source(path)?, is_exr, n, path)
+}
+
+/// [`load_aperture_image`] on an open source; `path` names it in messages.
+pub fn aperture_from_source(
+    source: &mut dyn ImageSource,
+    is_exr: bool,
+    n: usize,
+    path: &Path,
+) -> Result<Vec<f32>, Error> {
+    let bad = |m: String| {
+        Error::Usage(format!(
+            "{}: aperture image: {}",
+            path.display(),
+            crate::error::one_line(&m)
+        ))
+    };
+    let (w, h, grey) = if is_exr {
+        check_exr_size(source, &bad, true)?;
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(source)
+            .map_err(|e| bad(format!("not a readable EXR ({e})")))?;
+        let layer = image.layer_data;
+        let channels = &layer.channel_data.list;
+        let pick = ["Y", "R"]
+            .iter()
+            .find_map(|name| channels.iter().find(|c| c.name.eq(name)))
+            .or_else(|| channels.first())
+            .ok_or_else(|| bad("no channels".into()))?;
+        let values: Vec<f32> = pick.sample_data.values_as_f32().collect();
+        (layer.size.0, layer.size.1, values)
+    } else {
+        let (img, _) = decode_image(source, &bad, true)?;
+        let (w, h) = (img.width(), img.height());
+        let luma = img.to_luma32f();
+        (w as usize, h as usize, luma.into_raw())
+    };
+    if w != h {
+        return Err(bad(format!(
+            "size {w}x{h}: allowed a square image (it spans the square aperture grid)"
+        )));
+    }
+    if grey.iter().any(|v| !v.is_finite()) {
+        return Err(bad(
+            "contains NaN or infinite values: allowed finite transmissions 0..=1".into(),
+        ));
+    }
+    Ok(resample_square(&grey, w, n)
+        .into_iter()
+        .map(|v| v.clamp(0.0, 1.0))
+        .collect())
+}
+
+/// Bilinear resampling of a square `w` × `w` plane to `n` × `n` (pixel centres aligned).
+pub fn resample_square(src: &[f32], w: usize, n: usize) -> Vec<f32> {
+    if w == n {
+        return src.to_vec();
+    }
+    let scale = w as f64 / n as f64;
+    let map = |k: usize| {
+        let x = ((k as f64 + 0.5) * scale - 0.5).clamp(0.0, (w - 1) as f64);
+        let i = (x.floor() as usize).min(w.saturating_sub(2));
+        (i, (x - i as f64) as f32)
+    };
+    let mut out = vec![0.0; n * n];
+    for r in 0..n {
+        let (i, fy) = map(r);
+        let i1 = (i + 1).min(w - 1);
+        for c in 0..n {
+            let (j, fx) = map(c);
+            let j1 = (j + 1).min(w - 1);
+            let top = src[i * w + j] * (1.0 - fx) + src[i * w + j1] * fx;
+            let bottom = src[i1 * w + j] * (1.0 - fx) + src[i1 * w + j1] * fx;
+            out[r * n + c] = top * (1.0 - fy) + bottom * fy;
+        }
+    }
+    out
+}
+
+/// Reads an input frame for `apply`: OpenEXR (R, G, B channels, linear, taken as cd/m²), Radiance .hdr
+/// (linear, taken as cd/m²), or PNG/JPEG (sRGB-decoded to linear and scaled so 1.0 is `peak_cd_m2`).
+pub fn load_input_frame(
+    path: &Path,
+    peak_cd_m2: f64,
+) -> Result<crate::util::image::HdrImage, Error> {
+    let is_exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    input_frame_from_source(&mut open_source(path)?, is_exr, peak_cd_m2, path)
+}
+
+/// [`load_input_frame`] on an open source; `path` names it in messages.
+pub fn input_frame_from_source(
+    source: &mut dyn ImageSource,
+    is_exr: bool,
+    peak_cd_m2: f64,
+    path: &Path,
+) -> Result<crate::util::image::HdrImage, Error> {
+    let bad = |m: String| {
+        Error::Usage(format!(
+            "{}: {}",
+            path.display(),
+            crate::error::one_line(&m)
+        ))
+    };
+    let (w, h, rgb): (usize, usize, Vec<[f32; 3]>) = if is_exr {
+        check_exr_size(source, &bad, false)?;
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .rgba_channels(
+                |resolution, _| {
+                    (
+                        resolution.width(),
+                        vec![[0f32; 3]; resolution.width() * resolution.height()],
+                    )
+                },
+                |(w, pixels): &mut (usize, Vec<[f32; 3]>),
+                 position,
+                 (r, g, b, _a): (f32, f32, f32, f32)| {
+                    pixels[position.y() * *w + position.x()] = [r, g, b]
+                },
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(source)
+            .map_err(|e| bad(format!("not a readable RGB EXR ({e})")))?;
+        let (w, pixels) = image.layer_data.channel_data.pixels;
+        (w, pixels.len() / w.max(1), pixels)
+    } else {
+        let (img, format) = decode_image(source, &bad, false)?;
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let linear = format == Some(image::ImageFormat::Hdr);
+        let data = img.to_rgb32f();
+        let scale = if linear { 1.0 } else { peak_cd_m2 as f32 };
+        let decode = |v: f32| if linear { v } else { srgb_decode(v) * scale };
+        (
+            w,
+            h,
+            data.pixels()
+                .map(|p| [decode(p[0]), decode(p[1]), decode(p[2])])
+                .collect(),
+        )
+    };
+    if rgb
+        .iter()
+        .any(|p| p.iter().any(|v| !v.is_finite() || *v < 0.0))
+    {
+        return Err(bad(
+            "contains NaN, infinite or negative values: allowed finite radiance >= 0".into(),
+        ));
+    }
+    Ok(HdrImage {
+        width: w,
+        height: h,
+        rgb,
+    })
+}
