@@ -7,8 +7,10 @@
 mod support;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use eyeglare::camera::bvh::{Bvh, Triangle};
-use eyeglare::camera::render::{TILE, sample_position, tile_packets};
+use eyeglare::camera::bvh::Bvh;
+use eyeglare::camera::geometry::Triangle;
+use eyeglare::camera::render::TILE;
+use eyeglare::camera::samples::{sample_position, tile_packets};
 use eyeglare::camera::scene::{CameraConfig, LensModel};
 use eyeglare::camera::view::CameraView;
 use glam::Vec3;
@@ -76,7 +78,7 @@ fn camera(samples: u32) -> CameraView {
 }
 
 /// Casts every primary ray of `view` as the renderer does (4 × 4-pixel tiles, samples from
-/// `render::sample_position`, packets of 16) and returns the number of hits.
+/// `samples::sample_position`, packets of 16) and returns the number of hits.
 fn cast(bvh: &Bvh, view: &CameraView) -> usize {
     let w = view.width as usize;
     (0..view.height as usize)

@@ -1,9 +1,11 @@
 //! The ray-cast camera: intersection and BVH against brute force, projection, pinhole, depth of field
 //! against the circle-of-confusion formulas, and scene-file errors.
 
-use eyeglare::camera::bvh::{Bvh, Ray, Triangle, brute_force_closest, intersect};
+use eyeglare::camera::bvh::Bvh;
+use eyeglare::camera::geometry::{Ray, Triangle, brute_force_closest, intersect};
 use eyeglare::camera::packet::{LANES, RayPacket};
-use eyeglare::camera::render::{Renderer, sample_position};
+use eyeglare::camera::render::Renderer;
+use eyeglare::camera::samples::sample_position;
 use eyeglare::camera::scene::{CameraConfig, LensModel, Light, LightKind, Material, Scene, Sky};
 use eyeglare::camera::view::CameraView;
 use eyeglare::util::image::HdrImage;
@@ -207,7 +209,7 @@ fn tile_packets_carry_the_rays_of_sample_position_and_ray() {
         for (x0, y0) in [(0, 0), (4, 0), (8, 4)] {
             let (tw, th) = (4.min(11 - x0), 4.min(6 - y0));
             let mut next = vec![0u32; tw * th];
-            eyeglare::camera::render::tile_packets(
+            eyeglare::camera::samples::tile_packets(
                 &view,
                 7,
                 2,

@@ -3,7 +3,9 @@
 //! scenes ([`scene`]).
 
 pub mod bvh;
+pub mod geometry;
 pub mod packet;
 pub mod render;
+pub mod samples;
 pub mod scene;
 pub mod view;

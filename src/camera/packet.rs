@@ -22,7 +22,8 @@
 use glam::Vec3;
 use multiversion::multiversion;
 
-use crate::camera::bvh::{Bvh, Hit, PreparedTriangle, Ray, SimdBox};
+use crate::camera::bvh::Bvh;
+use crate::camera::geometry::{Hit, PreparedTriangle, Ray, SimdBox};
 
 /// Rays per packet.
 pub const LANES: usize = 16;

@@ -20,7 +20,7 @@
 
 use glam::Vec3;
 
-use crate::camera::bvh::Ray;
+use crate::camera::geometry::Ray;
 use crate::camera::scene::{CameraConfig, LensModel};
 
 /// The camera for one frame (keyframes resolved, eye mode applied).

@@ -170,7 +170,6 @@ mod tests {
 
     use super::*;
     use crate::spectral::maps::{energy_gain, footprint_energy, sampled_energy};
-    use crate::spectral::naive::rescale_naive;
     use crate::spectral::rows::{Portable, RowGather, integrate_row_body, sampled_row_terms};
     #[cfg(target_arch = "x86_64")]
     use crate::spectral::simd;

@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 
-use crate::camera::bvh::Triangle;
+use crate::camera::geometry::Triangle;
 use crate::camera::scene::types::{CameraConfig, Light, LightKind, Material, Scene, Sky};
 
 struct Builder {

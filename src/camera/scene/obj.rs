@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Vec3};
 
-use crate::camera::bvh::Triangle;
+use crate::camera::geometry::Triangle;
 use crate::camera::scene::load::FileReader;
 use crate::camera::scene::types::{Material, MeshEntry, Scene};
 use crate::error::Error;

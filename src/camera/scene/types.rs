@@ -4,7 +4,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::camera::bvh::Triangle;
+use crate::camera::geometry::Triangle;
 
 /// Which depth-of-field model the camera uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
