@@ -1,11 +1,9 @@
-//! The key table of the config: each key's allowed values and doc line, the validation driven by it, and
-//! the commented default file that `eyeglare config` prints.
+//! The key table of the config: each key's allowed values and doc line, stated once, and the commented
+//! default file that `eyeglare config` prints from it. [`super::validate`] checks a config against it.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use super::Config;
-use crate::error::{ConfigError, Error};
 
 /// What values a key allows.
 #[derive(Clone, Copy, Debug)]
@@ -32,6 +30,7 @@ pub struct KeySpec {
     pub example: Option<&'static str>,
 }
 
+/// A key with a default.
 const fn k(key: &'static str, allowed: Allowed, doc: &'static str) -> KeySpec {
     KeySpec {
         key,
@@ -41,603 +40,123 @@ const fn k(key: &'static str, allowed: Allowed, doc: &'static str) -> KeySpec {
     }
 }
 
+/// An optional key without a default, printed commented out with an example value.
+const fn e(
+    key: &'static str,
+    allowed: Allowed,
+    doc: &'static str,
+    example: &'static str,
+) -> KeySpec {
+    KeySpec {
+        key,
+        allowed,
+        doc,
+        example: Some(example),
+    }
+}
+
 use Allowed::{Bool, Choice, Range, Table};
 
 /// Every key of the config, in the order `eyeglare config` prints them.
+#[rustfmt::skip]
 pub const KEYS: &[KeySpec] = &[
-    k(
-        "run.seed",
-        Range(0.0, 9.223_372_036_854_775e18),
-        "seed of every random stream",
-    ),
-    k(
-        "run.fps",
-        Range(1.0, 1000.0),
-        "frames per second (fixed dt = 1/fps)",
-    ),
-    k(
-        "run.substeps",
-        Range(0.0, 1000.0),
-        "integrator substeps per frame; 0 = enough for <= 2 ms each",
-    ),
-    k(
-        "eye.pupil_retina_mm",
-        Range(15.0, 30.0),
-        "pupil-to-retina distance d, mm",
-    ),
-    k(
-        "eye.refractive_error_d",
-        Range(-20.0, 20.0),
-        "static defocus added to the lens fluctuation, diopters",
-    ),
-    k(
-        "adaptation.luminance_cd_m2",
-        Range(1e-6, 1e9),
-        "field luminance at t = 0 (eye starts adapted), cd/m²",
-    ),
-    k(
-        "adaptation.constrict_time_s",
-        Range(0.01, 60.0),
-        "time constant towards a brighter field, s (95 % in 3x)",
-    ),
-    k(
-        "adaptation.dilate_time_s",
-        Range(0.01, 60.0),
-        "time constant towards a darker field, s (95 % in 3x)",
-    ),
-    KeySpec {
-        key: "adaptation.steps",
-        allowed: Table,
-        doc: "luminance steps in time order: { time_s >= 0, luminance_cd_m2 1e-6..=1e9 }",
-        example: Some("[{ time_s = 1.0, luminance_cd_m2 = 1000.0 }]"),
-    },
-    k(
-        "pupil.model",
-        Choice(&["moon-spencer", "frisvad-2019"]),
-        "mean pupil diameter from luminance",
-    ),
-    KeySpec {
-        key: "pupil.diameter_mm",
-        allowed: Range(1.5, 9.0),
-        doc: "fixed pupil diameter, mm; set = no adaptation, no hippus",
-        example: Some("4.0"),
-    },
-    k(
-        "pupil.hippus",
-        Bool,
-        "pupil unrest (Ritschel et al. 2009, Eq. 1)",
-    ),
-    k(
-        "pupil.hippus_amplitude_mm",
-        Range(0.0, 2.0),
-        "SD of the hippus noise term, mm",
-    ),
-    k(
-        "pupil.hippus_speed_mm_per_s",
-        Range(0.01, 100.0),
-        "noise argument speed: noise(speed·t/p), mm/s",
-    ),
-    k(
-        "lens.enabled",
-        Bool,
-        "lens fibres, particles and accommodation defocus",
-    ),
-    k(
-        "lens.fibres",
-        Range(0.0, 1e6),
-        "radial fibres (lenticular halo gratings)",
-    ),
-    k("lens.fibre_width_mm", Range(0.001, 1.0), "fibre width, mm"),
-    k(
-        "lens.fibre_opacity",
-        Range(0.0, 1.0),
-        "fibre opacity at its centre line",
-    ),
-    k(
-        "lens.fibre_inner_mm",
-        Range(0.0, 10.0),
-        "radius where fibres start, mm",
-    ),
-    k(
-        "lens.particles",
-        Range(0.0, 1e6),
-        "lens particles riding the spring grid (ciliary corona)",
-    ),
-    k(
-        "lens.particle_radius_mm",
-        Range(0.0005, 1.0),
-        "mean lens-particle radius, mm",
-    ),
-    k(
-        "lens.particle_transmittance",
-        Range(0.0, 1.0),
-        "lens-particle transmittance",
-    ),
-    k(
-        "lens.grid",
-        Range(3.0, 129.0),
-        "masses per side of the spring grid",
-    ),
-    k(
-        "lens.half_width_mm",
-        Range(4.5, 10.0),
-        "half-width of the spring grid, mm",
-    ),
-    k(
-        "lens.natural_hz",
-        Range(0.1, 100.0),
-        "natural frequency of a grid mass, Hz",
-    ),
-    k(
-        "lens.damping_ratio",
-        Range(0.01, 10.0),
-        "damping ratio of the grid",
-    ),
-    k(
-        "lens.coupling",
-        Range(0.0, 100.0),
-        "neighbour-spring stiffness / anchor stiffness",
-    ),
-    k(
-        "lens.strain_per_diopter",
-        Range(0.0, 0.2),
-        "radial lens strain per diopter of accommodation",
-    ),
-    k(
-        "lens.lf_amplitude_d",
-        Range(0.0, 5.0),
-        "SD of the slow accommodation fluctuation, D",
-    ),
-    k(
-        "lens.lf_cutoff_hz",
-        Range(0.05, 2.0),
-        "upper frequency of the slow fluctuation, Hz",
-    ),
-    k(
-        "lens.hf_amplitude_d",
-        Range(0.0, 5.0),
-        "amplitude of the fast accommodation fluctuation, D",
-    ),
-    k(
-        "lens.hf_band_hz",
-        Range(0.1, 10.0),
-        "[low, high] band of the fast fluctuation, Hz",
-    ),
-    k("cornea.enabled", Bool, "cornea particles"),
-    k(
-        "cornea.particles",
-        Range(0.0, 1e6),
-        "number of cornea particles",
-    ),
-    k(
-        "cornea.radius_mm",
-        Range(0.0005, 2.0),
-        "mean particle radius, mm",
-    ),
-    k(
-        "cornea.transmittance",
-        Range(0.0, 1.0),
-        "particle transmittance",
-    ),
-    k(
-        "cornea.extent_mm",
-        Range(0.1, 10.0),
-        "radius of the disc they are scattered over, mm",
-    ),
-    k(
-        "vitreous.enabled",
-        Bool,
-        "vitreous particles on a damped body",
-    ),
-    k(
-        "vitreous.particles",
-        Range(0.0, 1e6),
-        "number of vitreous particles",
-    ),
-    k(
-        "vitreous.radius_mm",
-        Range(0.0005, 2.0),
-        "mean particle radius, mm",
-    ),
-    k(
-        "vitreous.transmittance",
-        Range(0.0, 1.0),
-        "particle transmittance",
-    ),
-    k(
-        "vitreous.centre_depth_mm",
-        Range(5.0, 25.0),
-        "depth of the body's centre behind the pupil, mm",
-    ),
-    k(
-        "vitreous.radius_body_mm",
-        Range(1.0, 15.0),
-        "radius of the vitreous body, mm",
-    ),
-    k(
-        "vitreous.saccade_rate_hz",
-        Range(0.0, 20.0),
-        "mean saccade rate (Poisson), 1/s",
-    ),
-    k(
-        "vitreous.impulse_rad_s",
-        Range(0.0, 10.0),
-        "SD of a saccade's angular-velocity kick per axis, rad/s",
-    ),
-    k(
-        "vitreous.natural_hz",
-        Range(0.01, 20.0),
-        "natural frequency of the body, Hz",
-    ),
-    k(
-        "vitreous.damping_ratio",
-        Range(1.0, 20.0),
-        "damping ratio of the body (>= 1: overdamped)",
-    ),
-    k("retina.enabled", Bool, "retina particles"),
-    k(
-        "retina.particles",
-        Range(0.0, 1e6),
-        "number of retina particles",
-    ),
-    k(
-        "retina.radius_mm",
-        Range(0.0005, 2.0),
-        "mean particle radius, mm",
-    ),
-    k(
-        "retina.transmittance",
-        Range(0.0, 1.0),
-        "particle transmittance",
-    ),
-    k(
-        "retina.extent_mm",
-        Range(0.1, 10.0),
-        "radius of the disc they are scattered over, mm",
-    ),
-    k("lids.enabled", Bool, "eyelids in the aperture and moving"),
-    k(
-        "lids.open_upper_mm",
-        Range(-10.0, 10.0),
-        "upper lid edge when open, mm above the pupil centre",
-    ),
-    k(
-        "lids.open_lower_mm",
-        Range(-10.0, 10.0),
-        "lower lid edge when open, mm",
-    ),
-    k(
-        "lids.closed_mm",
-        Range(-10.0, 10.0),
-        "where the closed lids meet, mm",
-    ),
-    k(
-        "lids.blink_rate_per_min",
-        Range(0.0, 120.0),
-        "mean blink rate (Poisson), 1/min",
-    ),
-    k(
-        "lids.blink_duration_s",
-        Range(0.05, 2.0),
-        "[min, max] closing-and-opening time of a blink, s",
-    ),
-    k(
-        "lids.blink_close_share",
-        Range(0.05, 0.95),
-        "share of a blink spent closing",
-    ),
-    k(
-        "lids.squint_rate_per_min",
-        Range(0.0, 60.0),
-        "mean squint rate (Poisson), 1/min",
-    ),
-    k(
-        "lids.squint_hold_s",
-        Range(0.05, 60.0),
-        "[min, max] time a squint is held, s",
-    ),
-    k(
-        "lids.squint_closure",
-        Range(0.0, 1.0),
-        "closure of a squint (0 open, 1 closed)",
-    ),
-    k(
-        "lids.squint_ramp_s",
-        Range(0.01, 5.0),
-        "time into and out of a squint, s",
-    ),
-    k(
-        "lids.flinch_threshold_decades",
-        Range(0.1, 12.0),
-        "luminance jump between frames that makes a flinch, decades",
-    ),
-    k(
-        "lids.flinch_closure",
-        Range(0.0, 1.0),
-        "closure at a flinch's peak; 0 = no flinches",
-    ),
-    k(
-        "lids.flinch_duration_s",
-        Range(0.05, 5.0),
-        "duration of a flinch, s",
-    ),
-    k("lashes.enabled", Bool, "eyelashes"),
-    k("lashes.upper", Range(0.0, 1e6), "lashes on the upper lid"),
-    k("lashes.lower", Range(0.0, 1e6), "lashes on the lower lid"),
-    k(
-        "lashes.length_mm",
-        Range(0.1, 20.0),
-        "[min, max] visible lash length, mm",
-    ),
-    k("lashes.width_mm", Range(0.005, 1.0), "lash width, mm"),
-    k(
-        "lashes.curvature_per_mm",
-        Range(-5.0, 5.0),
-        "how fast a lash's direction turns along it, rad/mm",
-    ),
-    k(
-        "lashes.spread_deg",
-        Range(0.0, 90.0),
-        "spread of lash directions around the vertical, degrees",
-    ),
-    k(
-        "lashes.half_span_mm",
-        Range(0.5, 15.0),
-        "half-width of the lid margin carrying lashes, mm",
-    ),
-    k(
-        "aperture.grid",
-        Range(64.0, 4096.0),
-        "samples per side N of the aperture grid, 2^a·3^b",
-    ),
-    k(
-        "aperture.width_mm",
-        Range(9.5, 50.0),
-        "physical width L of the aperture grid, mm",
-    ),
-    KeySpec {
-        key: "aperture.image",
-        allowed: Table,
-        doc: "aperture image, PNG or EXR, grey = amplitude transmission over the whole grid",
-        example: Some("\"dirt.png\""),
-    },
-    k(
-        "aperture.image_mode",
-        Choice(&["multiply", "replace"]),
-        "how the image combines with the eye",
-    ),
-    KeySpec {
-        key: "aperture.rim_phase_rad",
-        allowed: Range(-1000.0, 1000.0),
-        doc: "NON-PHYSICAL defocus override: phase at the pupil rim, rad (phase = rim·(r/R)²)",
-        example: Some("6.0"),
-    },
-    k(
-        "optics.wavelengths",
-        Range(1.0, 400.0),
-        "wavelengths spaced evenly over min_nm..=max_nm",
-    ),
-    k(
-        "optics.min_nm",
-        Range(360.0, 830.0),
-        "shortest wavelength, nm",
-    ),
-    k(
-        "optics.max_nm",
-        Range(360.0, 830.0),
-        "longest wavelength, nm",
-    ),
-    k(
-        "optics.reference_nm",
-        Range(360.0, 830.0),
-        "reference wavelength of the monochromatic FFT, nm",
-    ),
-    k(
-        "optics.chromatic",
-        Choice(&["scaled", "exact"]),
-        "one rescaled FFT, or one transform per wavelength",
-    ),
-    k(
-        "optics.spectrum",
-        Choice(&["equal-energy", "d65", "blackbody", "sodium", "csv"]),
-        "spectrum of the light",
-    ),
-    k(
-        "optics.blackbody_k",
-        Range(500.0, 50000.0),
-        "blackbody temperature, K",
-    ),
-    KeySpec {
-        key: "optics.spectrum_file",
-        allowed: Table,
-        doc: "CSV with columns wavelength_nm, value (for spectrum = \"csv\")",
-        example: Some("\"lamp.csv\""),
-    },
-    k(
-        "glare.scale",
-        Range(0.01, 100.0),
-        "angular scale of the PSF; 1 = physical (others are for artists)",
-    ),
-    k(
-        "glare.threshold_cd_m2",
-        Range(0.0, 1e12),
-        "convolve only pixels brighter than this, cd/m²; 0 = all",
-    ),
-    k(
-        "glare.max_margin_px",
-        Range(0.0, 4096.0),
-        "largest margin rendered around the frame, pixels",
-    ),
-    k(
-        "glare.write_glare_only",
-        Bool,
-        "also write glare_NNNN.exr (the glare alone)",
-    ),
-    k(
-        "tonemap.curve",
-        Choice(&["gamma", "filmic"]),
-        "PNG tone curve: gamma 2.2 or filmic",
-    ),
-    KeySpec {
-        key: "tonemap.exposure_ev",
-        allowed: Range(-40.0, 40.0),
-        doc: "fixed exposure, EV (scale 2^EV per cd/m²); unset = automatic from the adaptation luminance",
-        example: Some("-3.0"),
-    },
+    // key                              allowed values                         unit and meaning
+    k("run.seed",                       Range(0.0, 9.223_372_036_854_775e18),  "seed of every random stream"),
+    k("run.fps",                        Range(1.0, 1000.0),                    "frames per second (fixed dt = 1/fps)"),
+    k("run.substeps",                   Range(0.0, 1000.0),                    "integrator substeps per frame; 0 = enough for <= 2 ms each"),
+    k("eye.pupil_retina_mm",            Range(15.0, 30.0),                     "pupil-to-retina distance d, mm"),
+    k("eye.refractive_error_d",         Range(-20.0, 20.0),                    "static defocus added to the lens fluctuation, diopters"),
+    k("adaptation.luminance_cd_m2",     Range(1e-6, 1e9),                      "field luminance at t = 0 (eye starts adapted), cd/m²"),
+    k("adaptation.constrict_time_s",    Range(0.01, 60.0),                     "time constant towards a brighter field, s (95 % in 3x)"),
+    k("adaptation.dilate_time_s",       Range(0.01, 60.0),                     "time constant towards a darker field, s (95 % in 3x)"),
+    e("adaptation.steps",               Table,                                 "luminance steps in time order: { time_s >= 0, luminance_cd_m2 1e-6..=1e9 }", "[{ time_s = 1.0, luminance_cd_m2 = 1000.0 }]"),
+    k("pupil.model",                    Choice(&["moon-spencer", "frisvad-2019"]), "mean pupil diameter from luminance"),
+    e("pupil.diameter_mm",              Range(1.5, 9.0),                       "fixed pupil diameter, mm; set = no adaptation, no hippus", "4.0"),
+    k("pupil.hippus",                   Bool,                                  "pupil unrest (Ritschel et al. 2009, Eq. 1)"),
+    k("pupil.hippus_amplitude_mm",      Range(0.0, 2.0),                       "SD of the hippus noise term, mm"),
+    k("pupil.hippus_speed_mm_per_s",    Range(0.01, 100.0),                    "noise argument speed: noise(speed·t/p), mm/s"),
+    k("lens.enabled",                   Bool,                                  "lens fibres, particles and accommodation defocus"),
+    k("lens.fibres",                    Range(0.0, 1e6),                       "radial fibres (lenticular halo gratings)"),
+    k("lens.fibre_width_mm",            Range(0.001, 1.0),                     "fibre width, mm"),
+    k("lens.fibre_opacity",             Range(0.0, 1.0),                       "fibre opacity at its centre line"),
+    k("lens.fibre_inner_mm",            Range(0.0, 10.0),                      "radius where fibres start, mm"),
+    k("lens.particles",                 Range(0.0, 1e6),                       "lens particles riding the spring grid (ciliary corona)"),
+    k("lens.particle_radius_mm",        Range(0.0005, 1.0),                    "mean lens-particle radius, mm"),
+    k("lens.particle_transmittance",    Range(0.0, 1.0),                       "lens-particle transmittance"),
+    k("lens.grid",                      Range(3.0, 129.0),                     "masses per side of the spring grid"),
+    k("lens.half_width_mm",             Range(4.5, 10.0),                      "half-width of the spring grid, mm"),
+    k("lens.natural_hz",                Range(0.1, 100.0),                     "natural frequency of a grid mass, Hz"),
+    k("lens.damping_ratio",             Range(0.01, 10.0),                     "damping ratio of the grid"),
+    k("lens.coupling",                  Range(0.0, 100.0),                     "neighbour-spring stiffness / anchor stiffness"),
+    k("lens.strain_per_diopter",        Range(0.0, 0.2),                       "radial lens strain per diopter of accommodation"),
+    k("lens.lf_amplitude_d",            Range(0.0, 5.0),                       "SD of the slow accommodation fluctuation, D"),
+    k("lens.lf_cutoff_hz",              Range(0.05, 2.0),                      "upper frequency of the slow fluctuation, Hz"),
+    k("lens.hf_amplitude_d",            Range(0.0, 5.0),                       "amplitude of the fast accommodation fluctuation, D"),
+    k("lens.hf_band_hz",                Range(0.1, 10.0),                      "[low, high] band of the fast fluctuation, Hz"),
+    k("cornea.enabled",                 Bool,                                  "cornea particles"),
+    k("cornea.particles",               Range(0.0, 1e6),                       "number of cornea particles"),
+    k("cornea.radius_mm",               Range(0.0005, 2.0),                    "mean particle radius, mm"),
+    k("cornea.transmittance",           Range(0.0, 1.0),                       "particle transmittance"),
+    k("cornea.extent_mm",               Range(0.1, 10.0),                      "radius of the disc they are scattered over, mm"),
+    k("vitreous.enabled",               Bool,                                  "vitreous particles on a damped body"),
+    k("vitreous.particles",             Range(0.0, 1e6),                       "number of vitreous particles"),
+    k("vitreous.radius_mm",             Range(0.0005, 2.0),                    "mean particle radius, mm"),
+    k("vitreous.transmittance",         Range(0.0, 1.0),                       "particle transmittance"),
+    k("vitreous.centre_depth_mm",       Range(5.0, 25.0),                      "depth of the body's centre behind the pupil, mm"),
+    k("vitreous.radius_body_mm",        Range(1.0, 15.0),                      "radius of the vitreous body, mm"),
+    k("vitreous.saccade_rate_hz",       Range(0.0, 20.0),                      "mean saccade rate (Poisson), 1/s"),
+    k("vitreous.impulse_rad_s",         Range(0.0, 10.0),                      "SD of a saccade's angular-velocity kick per axis, rad/s"),
+    k("vitreous.natural_hz",            Range(0.01, 20.0),                     "natural frequency of the body, Hz"),
+    k("vitreous.damping_ratio",         Range(1.0, 20.0),                      "damping ratio of the body (>= 1: overdamped)"),
+    k("retina.enabled",                 Bool,                                  "retina particles"),
+    k("retina.particles",               Range(0.0, 1e6),                       "number of retina particles"),
+    k("retina.radius_mm",               Range(0.0005, 2.0),                    "mean particle radius, mm"),
+    k("retina.transmittance",           Range(0.0, 1.0),                       "particle transmittance"),
+    k("retina.extent_mm",               Range(0.1, 10.0),                      "radius of the disc they are scattered over, mm"),
+    k("lids.enabled",                   Bool,                                  "eyelids in the aperture and moving"),
+    k("lids.open_upper_mm",             Range(-10.0, 10.0),                    "upper lid edge when open, mm above the pupil centre"),
+    k("lids.open_lower_mm",             Range(-10.0, 10.0),                    "lower lid edge when open, mm"),
+    k("lids.closed_mm",                 Range(-10.0, 10.0),                    "where the closed lids meet, mm"),
+    k("lids.blink_rate_per_min",        Range(0.0, 120.0),                     "mean blink rate (Poisson), 1/min"),
+    k("lids.blink_duration_s",          Range(0.05, 2.0),                      "[min, max] closing-and-opening time of a blink, s"),
+    k("lids.blink_close_share",         Range(0.05, 0.95),                     "share of a blink spent closing"),
+    k("lids.squint_rate_per_min",       Range(0.0, 60.0),                      "mean squint rate (Poisson), 1/min"),
+    k("lids.squint_hold_s",             Range(0.05, 60.0),                     "[min, max] time a squint is held, s"),
+    k("lids.squint_closure",            Range(0.0, 1.0),                       "closure of a squint (0 open, 1 closed)"),
+    k("lids.squint_ramp_s",             Range(0.01, 5.0),                      "time into and out of a squint, s"),
+    k("lids.flinch_threshold_decades",  Range(0.1, 12.0),                      "luminance jump between frames that makes a flinch, decades"),
+    k("lids.flinch_closure",            Range(0.0, 1.0),                       "closure at a flinch's peak; 0 = no flinches"),
+    k("lids.flinch_duration_s",         Range(0.05, 5.0),                      "duration of a flinch, s"),
+    k("lashes.enabled",                 Bool,                                  "eyelashes"),
+    k("lashes.upper",                   Range(0.0, 1e6),                       "lashes on the upper lid"),
+    k("lashes.lower",                   Range(0.0, 1e6),                       "lashes on the lower lid"),
+    k("lashes.length_mm",               Range(0.1, 20.0),                      "[min, max] visible lash length, mm"),
+    k("lashes.width_mm",                Range(0.005, 1.0),                     "lash width, mm"),
+    k("lashes.curvature_per_mm",        Range(-5.0, 5.0),                      "how fast a lash's direction turns along it, rad/mm"),
+    k("lashes.spread_deg",              Range(0.0, 90.0),                      "spread of lash directions around the vertical, degrees"),
+    k("lashes.half_span_mm",            Range(0.5, 15.0),                      "half-width of the lid margin carrying lashes, mm"),
+    k("aperture.grid",                  Range(64.0, 4096.0),                   "samples per side N of the aperture grid, 2^a·3^b"),
+    k("aperture.width_mm",              Range(9.5, 50.0),                      "physical width L of the aperture grid, mm"),
+    e("aperture.image",                 Table,                                 "aperture image, PNG or EXR, grey = amplitude transmission over the whole grid", "\"dirt.png\""),
+    k("aperture.image_mode",            Choice(&["multiply", "replace"]),      "how the image combines with the eye"),
+    e("aperture.rim_phase_rad",         Range(-1000.0, 1000.0),                "NON-PHYSICAL defocus override: phase at the pupil rim, rad (phase = rim·(r/R)²)", "6.0"),
+    k("optics.wavelengths",             Range(1.0, 400.0),                     "wavelengths spaced evenly over min_nm..=max_nm"),
+    k("optics.min_nm",                  Range(360.0, 830.0),                   "shortest wavelength, nm"),
+    k("optics.max_nm",                  Range(360.0, 830.0),                   "longest wavelength, nm"),
+    k("optics.reference_nm",            Range(360.0, 830.0),                   "reference wavelength of the monochromatic FFT, nm"),
+    k("optics.chromatic",               Choice(&["scaled", "exact"]),          "one rescaled FFT, or one transform per wavelength"),
+    k("optics.spectrum",                Choice(&["equal-energy", "d65", "blackbody", "sodium", "csv"]), "spectrum of the light"),
+    k("optics.blackbody_k",             Range(500.0, 50000.0),                 "blackbody temperature, K"),
+    e("optics.spectrum_file",           Table,                                 "CSV with columns wavelength_nm, value (for spectrum = \"csv\")", "\"lamp.csv\""),
+    k("glare.scale",                    Range(0.01, 100.0),                    "angular scale of the PSF; 1 = physical (others are for artists)"),
+    k("glare.threshold_cd_m2",          Range(0.0, 1e12),                      "convolve only pixels brighter than this, cd/m²; 0 = all"),
+    k("glare.max_margin_px",            Range(0.0, 4096.0),                    "largest margin rendered around the frame, pixels"),
+    k("glare.write_glare_only",         Bool,                                  "also write glare_NNNN.exr (the glare alone)"),
+    k("tonemap.curve",                  Choice(&["gamma", "filmic"]),          "PNG tone curve: gamma 2.2 or filmic"),
+    e("tonemap.exposure_ev",            Range(-40.0, 40.0),                    "fixed exposure, EV (scale 2^EV per cd/m²); unset = automatic from the adaptation luminance", "-3.0"),
 ];
 
 impl Config {
-    /// Parses and validates a config from TOML text; `origin` names the file in errors.
-    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, Error> {
-        let config: Config = toml::from_str(text).map_err(|e| {
-            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-            let message = match e.span().and_then(|s| key_at(text, s.start)) {
-                Some(key) => format!("{key}: {}", e.message().replace('\n', " ")),
-                None => e.message().replace('\n', " "),
-            };
-            Error::ConfigSyntax {
-                file: origin.to_string(),
-                line,
-                col,
-                message,
-            }
-        })?;
-        config.validate().map_err(|e| Error::Config {
-            file: origin.to_string(),
-            source: e,
-        })?;
-        Ok(config)
-    }
-
-    /// Loads and validates a config file.
-    pub fn load(path: &Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Read {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
-        Self::from_toml_str(&text, &path.display().to_string())
-    }
-
-    /// Checks every key against [`KEYS`] and the cross-key rules.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let value = toml::Value::try_from(self).map_err(|e| ConfigError {
-            key: "run.seed".into(),
-            value: format!("{}", self.run.seed),
-            allowed: format!("a value TOML can hold ({e})"),
-        })?;
-        for spec in KEYS {
-            let Some(v) = lookup(&value, spec.key) else {
-                continue;
-            };
-            check_value(spec, v)?;
-        }
-        let bad = |key: &str, value: String, allowed: &str| {
-            Err(ConfigError {
-                key: key.into(),
-                value,
-                allowed: allowed.into(),
-            })
-        };
-        // Ranges given as [min, max] must be ordered.
-        let pairs = [
-            ("lens.hf_band_hz", self.lens.hf_band_hz),
-            ("lids.blink_duration_s", self.lids.blink_duration_s),
-            ("lids.squint_hold_s", self.lids.squint_hold_s),
-            ("lashes.length_mm", self.lashes.length_mm),
-        ];
-        for (key, [lo, hi]) in pairs {
-            if lo > hi {
-                return bad(key, format!("[{lo}, {hi}]"), "[min, max] with min <= max");
-            }
-        }
-        if self.lens.hf_band_hz[0] <= self.lens.lf_cutoff_hz {
-            return bad(
-                "lens.hf_band_hz",
-                format!("[{}, {}]", self.lens.hf_band_hz[0], self.lens.hf_band_hz[1]),
-                "a band above lens.lf_cutoff_hz",
-            );
-        }
-        if self.lids.open_lower_mm >= self.lids.open_upper_mm {
-            return bad(
-                "lids.open_lower_mm",
-                format!("{}", self.lids.open_lower_mm),
-                "a value below lids.open_upper_mm",
-            );
-        }
-        if self.lids.closed_mm > self.lids.open_upper_mm
-            || self.lids.closed_mm < self.lids.open_lower_mm
-        {
-            return bad(
-                "lids.closed_mm",
-                format!("{}", self.lids.closed_mm),
-                "a value between lids.open_lower_mm and lids.open_upper_mm",
-            );
-        }
-        if self.vitreous.radius_body_mm >= self.vitreous.centre_depth_mm {
-            return bad(
-                "vitreous.radius_body_mm",
-                format!("{}", self.vitreous.radius_body_mm),
-                "a radius below vitreous.centre_depth_mm (the body lies behind the pupil)",
-            );
-        }
-        if self.vitreous.centre_depth_mm + self.vitreous.radius_body_mm
-            >= self.eye.pupil_retina_mm + 3.0
-        {
-            return bad(
-                "vitreous.centre_depth_mm",
-                format!("{}", self.vitreous.centre_depth_mm),
-                "a body that ends at most 3 mm behind eye.pupil_retina_mm",
-            );
-        }
-        let grid = self.aperture.grid;
-        if !is_2a3b(grid) {
-            return bad(
-                "aperture.grid",
-                grid.to_string(),
-                "2^a·3^b in 64..=4096 (e.g. 256, 384, 512, 768, 1024)",
-            );
-        }
-        if self.optics.min_nm > self.optics.max_nm {
-            return bad(
-                "optics.min_nm",
-                format!("{}", self.optics.min_nm),
-                "at most optics.max_nm",
-            );
-        }
-        if self.optics.min_nm == self.optics.max_nm && self.optics.wavelengths > 1 {
-            return bad(
-                "optics.wavelengths",
-                self.optics.wavelengths.to_string(),
-                "1 when min_nm = max_nm",
-            );
-        }
-        if self.optics.spectrum == super::SpectrumKind::Csv && self.optics.spectrum_file.is_none() {
-            return bad(
-                "optics.spectrum_file",
-                "unset".into(),
-                "a CSV path when optics.spectrum = \"csv\"",
-            );
-        }
-        let mut last = 0.0;
-        for (i, step) in self.adaptation.steps.iter().enumerate() {
-            let key = format!("adaptation.steps[{i}].time_s");
-            if !step.time_s.is_finite() || step.time_s < last {
-                return bad(
-                    &key,
-                    format!("{}", step.time_s),
-                    "finite seconds >= 0, in time order",
-                );
-            }
-            last = step.time_s;
-            let key = format!("adaptation.steps[{i}].luminance_cd_m2");
-            let l = step.luminance_cd_m2;
-            if !(l.is_finite() && (1e-6..=1e9).contains(&l)) {
-                return bad(&key, format!("{l}"), "1e-6..=1e9 (cd/m²)");
-            }
-        }
-        Ok(())
-    }
-
     /// The complete default config as commented TOML: every key, its unit and range, its default.
     pub fn default_toml() -> String {
         let value =
@@ -669,21 +188,7 @@ impl Config {
     }
 }
 
-/// Whether n is 2^a·3^b within 64..=4096.
-pub fn is_2a3b(n: u32) -> bool {
-    if !(64..=4096).contains(&n) {
-        return false;
-    }
-    let mut m = n;
-    while m.is_multiple_of(2) {
-        m /= 2;
-    }
-    while m.is_multiple_of(3) {
-        m /= 3;
-    }
-    m == 1
-}
-
+/// A value as the default file prints it.
 fn render(v: &toml::Value) -> String {
     match v {
         toml::Value::Array(a) if a.is_empty() => "[]".into(),
@@ -691,7 +196,8 @@ fn render(v: &toml::Value) -> String {
     }
 }
 
-fn describe(allowed: Allowed) -> String {
+/// What `allowed` allows, as errors and the default file say it.
+pub(super) fn describe(allowed: Allowed) -> String {
     match allowed {
         Range(lo, hi) if hi > 1e18 => format!("{lo}..={}", "2^63-1"),
         Range(lo, hi) => format!("{lo}..={hi}"),
@@ -705,104 +211,7 @@ fn describe(allowed: Allowed) -> String {
     }
 }
 
-fn lookup<'a>(value: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+/// The value at a dotted key.
+pub(super) fn lookup<'a>(value: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
     key.split('.').try_fold(value, |v, part| v.get(part))
-}
-
-fn check_value(spec: &KeySpec, v: &toml::Value) -> Result<(), ConfigError> {
-    let fail = |value: String| ConfigError {
-        key: spec.key.to_string(),
-        value,
-        allowed: describe(spec.allowed),
-    };
-    match (spec.allowed, v) {
-        (Range(lo, hi), toml::Value::Array(items)) => {
-            for item in items {
-                check_value(spec, item).map_err(|_| fail(v.to_string()))?;
-            }
-            let _ = (lo, hi);
-            Ok(())
-        }
-        (Range(lo, hi), _) => {
-            let x = match v {
-                toml::Value::Float(f) => *f,
-                toml::Value::Integer(i) => *i as f64,
-                other => return Err(fail(other.to_string())),
-            };
-            if x.is_finite() && x >= lo && x <= hi {
-                Ok(())
-            } else {
-                Err(fail(v.to_string()))
-            }
-        }
-        _ => Ok(()),
-    }
-}
-
-/// The dotted key whose line holds byte `offset`: `table.key` for a `key = value` line below a `[table]`
-/// header, or `table` for the header line itself.
-fn key_at(text: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(text.len());
-    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
-    let line = text[line_start..].lines().next().unwrap_or("").trim();
-    let header = |l: &str| {
-        l.strip_prefix('[')
-            .and_then(|l| l.split(']').next())
-            .map(|h| h.trim_matches('[').trim().to_string())
-    };
-    if line.starts_with('[') {
-        return header(line);
-    }
-    let key = line.split('=').next()?.trim();
-    if key.is_empty() || line == key {
-        return None;
-    }
-    let table = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .and_then(header);
-    Some(match table {
-        Some(t) => format!("{t}.{key}"),
-        None => key.to_string(),
-    })
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_serialised_key_is_documented() {
-        let value = toml::Value::try_from(Config::default()).unwrap();
-        for (table, inner) in value.as_table().unwrap() {
-            for key in inner.as_table().unwrap().keys() {
-                let dotted = format!("{table}.{key}");
-                assert!(
-                    KEYS.iter().any(|s| s.key == dotted),
-                    "{dotted} has no KeySpec"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn default_toml_parses_back_to_the_default() {
-        let text = Config::default_toml();
-        let parsed = Config::from_toml_str(&text, "default").unwrap();
-        assert_eq!(parsed, Config::default());
-    }
-
-    #[test]
-    fn default_is_valid() {
-        Config::default().validate().unwrap();
-    }
 }

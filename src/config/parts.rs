@@ -1,0 +1,390 @@
+//! The eye's parts in the config: run, eye geometry, adaptation, pupil, lens, cornea and retina layers,
+//! vitreous, lids and lashes. Allowed values are stated once, in [`super::KEYS`].
+
+use serde::{Deserialize, Serialize};
+
+/// Seed, frame rate and integrator substeps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// Seed of every random stream. Default 1.
+    pub seed: u64,
+    /// Frames per second. Default 24.
+    pub fps: f64,
+    /// Integrator substeps per frame; 0 picks enough for a substep of at most 2 ms. Default 0.
+    pub substeps: u32,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            fps: 24.0,
+            substeps: 0,
+        }
+    }
+}
+
+/// Eye geometry shared by all parts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EyeConfig {
+    /// Distance from the pupil plane to the retina in mm. Default 22 (*choose*: the DTU 02941 lecture notes, Frisvad 2018, give 20–24 mm).
+    pub pupil_retina_mm: f64,
+    /// Static refractive error in diopters, added to the lens's accommodation fluctuation. Default 0.
+    pub refractive_error_d: f64,
+}
+
+impl Default for EyeConfig {
+    fn default() -> Self {
+        Self {
+            pupil_retina_mm: 22.0,
+            refractive_error_d: 0.0,
+        }
+    }
+}
+
+/// A step in the adaptation luminance at a given time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LuminanceStep {
+    /// When the step happens, in seconds from the start, >= 0.
+    pub time_s: f64,
+    /// The field luminance from then on, in cd/m².
+    pub luminance_cd_m2: f64,
+}
+
+/// The luminance the eye adapts to, and how fast.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdaptationConfig {
+    /// Field luminance at t = 0 in cd/m²; the eye starts adapted to it. Default 1 (a lit street at night).
+    pub luminance_cd_m2: f64,
+    /// Time constant of adaptation to a brighter field (pupil constricts) in s. Default 0.3.
+    pub constrict_time_s: f64,
+    /// Time constant of adaptation to a darker field (pupil dilates) in s. Default 3.
+    pub dilate_time_s: f64,
+    /// Luminance steps over time, in time order. Default none.
+    pub steps: Vec<LuminanceStep>,
+}
+
+impl Default for AdaptationConfig {
+    fn default() -> Self {
+        Self {
+            luminance_cd_m2: 1.0,
+            constrict_time_s: 0.3,
+            dilate_time_s: 3.0,
+            steps: Vec::new(),
+        }
+    }
+}
+
+/// Which formula maps adaptation luminance to the mean pupil diameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PupilModel {
+    /// Moon & Spencer 1944 as used by Ritschel et al. 2009, Eq. 2: p = 4.9 − 3 tanh(0.4 (log₁₀ L + 1)) mm.
+    MoonSpencer,
+    /// Frisvad's 2019 refit: p = 9 − 2.5 (1 + tanh(0.4 (ln(L π 10⁻¹) + 0.5))) mm.
+    Frisvad2019,
+}
+
+/// Pupil size model and hippus.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PupilConfig {
+    /// Mean-diameter model: "moon-spencer" or "frisvad-2019". Default "moon-spencer".
+    pub model: PupilModel,
+    /// Fixed pupil diameter in mm: no adaptation, no hippus (for measurements). Default unset.
+    pub diameter_mm: Option<f64>,
+    /// Pupil unrest (hippus, Ritschel et al. Eq. 1) on or off. Default true.
+    pub hippus: bool,
+    /// Standard deviation of the hippus noise term before the (p_max/p)√(1 − p/p_max) factor, in mm,
+    /// Default 0.162, calibrated so a 6.66 mm mean pupil has SD ≈ 0.11 mm (the authors' demo).
+    pub hippus_amplitude_mm: f64,
+    /// Speed of the noise argument in mm/s: the noise is evaluated at speed·t/p cells (p in mm).
+    /// Default 2.9, calibrated so a 6.66 mm pupil decorrelates (1/e) in ≈ 0.73 s with 90 % of its power
+    /// below 0.63 Hz (the authors' demo: 0.74 s, 0.63 Hz).
+    pub hippus_speed_mm_per_s: f64,
+}
+
+impl Default for PupilConfig {
+    fn default() -> Self {
+        Self {
+            model: PupilModel::MoonSpencer,
+            diameter_mm: None,
+            hippus: true,
+            hippus_amplitude_mm: 0.162,
+            hippus_speed_mm_per_s: 2.9,
+        }
+    }
+}
+
+/// Crystalline lens: fibres, particles and the mass–spring grid that carries the particles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LensConfig {
+    /// Lens part on or off (off: no fibres, no particles, no accommodation defocus). Default true.
+    pub enabled: bool,
+    /// Radial fibres (the gratings behind the lenticular halo). Default 200.
+    pub fibres: u32,
+    /// Fibre width in mm. Default 0.012.
+    pub fibre_width_mm: f64,
+    /// Fibre opacity (1 − amplitude transmittance at its centre line). Default 0.14.
+    pub fibre_opacity: f64,
+    /// Radius where fibres start, in mm. Default 0.6.
+    pub fibre_inner_mm: f64,
+    /// Lens particles riding the grid (the ciliary corona). Default 750.
+    pub particles: u32,
+    /// Mean lens-particle radius in mm. Default 0.009.
+    pub particle_radius_mm: f64,
+    /// Lens-particle amplitude transmittance. Default 0.2.
+    pub particle_transmittance: f64,
+    /// Masses per side of the spring grid. Default 17 (Ritschel et al.).
+    pub grid: u32,
+    /// Half-width of the square grid in the pupil plane, in mm. Default 5.
+    pub half_width_mm: f64,
+    /// Natural frequency of a mass on its anchor spring in Hz (*choose*). Default 8.
+    pub natural_hz: f64,
+    /// Damping ratio of the grid (*choose*). Default 0.7.
+    pub damping_ratio: f64,
+    /// Neighbour-spring stiffness relative to the anchor spring (*choose*). Default 1.
+    pub coupling: f64,
+    /// Radial strain of the lens per diopter of accommodation (*choose*). Default 0.01.
+    pub strain_per_diopter: f64,
+    /// Standard deviation of the slow accommodation fluctuation (content below `lf_cutoff_hz`) in D,
+    /// Default 0.12.
+    pub lf_amplitude_d: f64,
+    /// Upper frequency of the slow fluctuation in Hz. Default 0.6.
+    pub lf_cutoff_hz: f64,
+    /// Amplitude of the fast accommodation fluctuation in D (*choose*). Default 0.05.
+    pub hf_amplitude_d: f64,
+    /// Band of the fast fluctuation's frequency in Hz [low, high]. Default [1.3, 2.1].
+    pub hf_band_hz: [f64; 2],
+}
+
+impl Default for LensConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            fibres: 200,
+            fibre_width_mm: 0.012,
+            fibre_opacity: 0.14,
+            fibre_inner_mm: 0.6,
+            particles: 750,
+            particle_radius_mm: 0.009,
+            particle_transmittance: 0.2,
+            grid: 17,
+            half_width_mm: 5.0,
+            natural_hz: 8.0,
+            damping_ratio: 0.7,
+            coupling: 1.0,
+            strain_per_diopter: 0.01,
+            lf_amplitude_d: 0.12,
+            lf_cutoff_hz: 0.6,
+            hf_amplitude_d: 0.05,
+            hf_band_hz: [1.3, 2.1],
+        }
+    }
+}
+
+/// A layer of static particles: the cornea ([`CorneaLayer`]) or the retina ([`RetinaLayer`]).
+///
+/// One type for both layers; the marker type only picks the defaults, so that a partial `[retina]` table
+/// fills its missing keys with the retina's defaults, not the cornea's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, bound = "")]
+pub struct ParticleLayerConfig<L: LayerDefaults> {
+    /// Part on or off. Default true.
+    pub enabled: bool,
+    /// Number of particles. Default 200 (cornea), 30 (retina).
+    pub particles: u32,
+    /// Mean particle radius in mm. Default 0.02 (cornea), 0.05 (retina).
+    pub radius_mm: f64,
+    /// Amplitude transmittance of a particle. Default 0.3 (cornea), 0.6 (retina).
+    pub transmittance: f64,
+    /// Radius of the disc the particles are scattered over, in mm. Default 4.8.
+    pub extent_mm: f64,
+    #[serde(skip)]
+    #[doc(hidden)]
+    pub _layer: std::marker::PhantomData<L>,
+}
+
+/// The defaults of one particle layer: (particles, radius_mm, transmittance).
+pub trait LayerDefaults:
+    Clone + std::fmt::Debug + PartialEq + Default + Send + Sync + 'static
+{
+    /// Default particle count, mean radius in mm and transmittance.
+    const DEFAULTS: (u32, f64, f64);
+}
+
+/// Marker of the cornea layer: many small, fairly faint, static particles.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct CorneaLayer;
+impl LayerDefaults for CorneaLayer {
+    const DEFAULTS: (u32, f64, f64) = (200, 0.02, 0.3);
+}
+
+/// Marker of the retina layer: few, larger, static particles.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct RetinaLayer;
+impl LayerDefaults for RetinaLayer {
+    const DEFAULTS: (u32, f64, f64) = (30, 0.05, 0.6);
+}
+
+/// The cornea's particle layer.
+pub type CorneaConfig = ParticleLayerConfig<CorneaLayer>;
+/// The retina's particle layer.
+pub type RetinaConfig = ParticleLayerConfig<RetinaLayer>;
+
+impl<L: LayerDefaults> Default for ParticleLayerConfig<L> {
+    fn default() -> Self {
+        let (particles, radius_mm, transmittance) = L::DEFAULTS;
+        Self {
+            enabled: true,
+            particles,
+            radius_mm,
+            transmittance,
+            extent_mm: 4.8,
+            _layer: std::marker::PhantomData,
+        }
+    }
+}
+
+/// Vitreous particles on a damped rigid body pushed by saccades.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VitreousConfig {
+    /// Part on or off. Default true.
+    pub enabled: bool,
+    /// Number of particles. Default 100.
+    pub particles: u32,
+    /// Mean particle radius in mm. Default 0.03.
+    pub radius_mm: f64,
+    /// Amplitude transmittance of a particle. Default 0.7.
+    pub transmittance: f64,
+    /// Depth of the body's centre behind the pupil in mm. Default 12.
+    pub centre_depth_mm: f64,
+    /// Radius of the body in mm. Default 8.
+    pub radius_body_mm: f64,
+    /// Mean saccade rate (Poisson) in 1/s (*choose*). Default 1.5.
+    pub saccade_rate_hz: f64,
+    /// Standard deviation of the angular-velocity kick of one saccade per axis, in rad/s. Default 0.08.
+    pub impulse_rad_s: f64,
+    /// Natural frequency of the body's restoring spring in Hz (*choose*). Default 0.5.
+    pub natural_hz: f64,
+    /// Damping ratio of the body (overdamped, as Ritschel et al. 2009 model the vitreous; *choose*). Default 1.5.
+    pub damping_ratio: f64,
+}
+
+impl Default for VitreousConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            particles: 100,
+            radius_mm: 0.03,
+            transmittance: 0.7,
+            centre_depth_mm: 12.0,
+            radius_body_mm: 8.0,
+            saccade_rate_hz: 1.5,
+            impulse_rad_s: 0.08,
+            natural_hz: 0.5,
+            damping_ratio: 1.5,
+        }
+    }
+}
+
+/// Eyelids: positions of their edges and their motions.
+///
+/// Lid edges are heights in the pupil plane in mm, + up, 0 at the pupil centre.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LidsConfig {
+    /// Lids on or off (off: never in the aperture, never move). Default true.
+    pub enabled: bool,
+    /// Upper lid edge when open, in mm. Default 4.6.
+    pub open_upper_mm: f64,
+    /// Lower lid edge when open, in mm. Default -5.2.
+    pub open_lower_mm: f64,
+    /// Height where the closed lids meet, in mm, between the open edges; at or below -4.5 the closed upper
+    /// lid covers any pupil (the lower lid rises only from `open_lower_mm` to here). Default -4.8.
+    pub closed_mm: f64,
+    /// Mean spontaneous blink rate (Poisson) per minute (*choose*). Default 15.
+    pub blink_rate_per_min: f64,
+    /// Range of a blink's closing-and-opening time in s [min, max]. Default [0.15, 0.35].
+    pub blink_duration_s: [f64; 2],
+    /// Share of a blink spent closing (closing is faster than opening). Default 0.35.
+    pub blink_close_share: f64,
+    /// Mean squint rate (Poisson) per minute (*choose*). Default 0.5.
+    pub squint_rate_per_min: f64,
+    /// Range of how long a squint is held, in s [min, max]. Default [1, 4].
+    pub squint_hold_s: [f64; 2],
+    /// Closure of a squint (0 open, 1 closed). Default 0.45.
+    pub squint_closure: f64,
+    /// Time to go into and out of a squint, in s. Default 0.3.
+    pub squint_ramp_s: f64,
+    /// Flinch when the field luminance jumps up by more than this many decades between frames. Default 1.
+    pub flinch_threshold_decades: f64,
+    /// Closure at a flinch's peak; 0 disables flinches. Default 0.6.
+    pub flinch_closure: f64,
+    /// Duration of a flinch (fast close, slower reopen) in s. Default 0.3.
+    pub flinch_duration_s: f64,
+}
+
+impl Default for LidsConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            open_upper_mm: 4.6,
+            open_lower_mm: -5.2,
+            closed_mm: -4.8,
+            blink_rate_per_min: 15.0,
+            blink_duration_s: [0.15, 0.35],
+            blink_close_share: 0.35,
+            squint_rate_per_min: 0.5,
+            squint_hold_s: [1.0, 4.0],
+            squint_closure: 0.45,
+            squint_ramp_s: 0.3,
+            flinch_threshold_decades: 1.0,
+            flinch_closure: 0.6,
+            flinch_duration_s: 0.3,
+        }
+    }
+}
+
+/// Eyelashes on both lids.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LashesConfig {
+    /// Lashes on or off. Default true.
+    pub enabled: bool,
+    /// Lashes on the upper lid. Default 40.
+    pub upper: u32,
+    /// Lashes on the lower lid. Default 15.
+    pub lower: u32,
+    /// Range of the visible length of a lash in mm [min, max]. Default [1.5, 3].
+    pub length_mm: [f64; 2],
+    /// Lash width in mm. Default 0.08.
+    pub width_mm: f64,
+    /// Curvature of a lash in 1/mm (how fast its direction turns along it). Default 0.15.
+    pub curvature_per_mm: f64,
+    /// Spread of lash directions around the vertical in degrees. Default 25.
+    pub spread_deg: f64,
+    /// Half-width of the lid margin that carries lashes, in mm. Default 6.
+    pub half_span_mm: f64,
+}
+
+impl Default for LashesConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            upper: 40,
+            lower: 15,
+            length_mm: [1.5, 3.0],
+            width_mm: 0.08,
+            curvature_per_mm: 0.15,
+            spread_deg: 25.0,
+            half_span_mm: 6.0,
+        }
+    }
+}
