@@ -36,9 +36,9 @@ pub fn cast_rays(
     geometry: Res<EyeGeometry>,
     mut target: ResMut<RenderTarget>,
     mut source: ResMut<SourceFrame>,
-    pupils: Query<&Pupil>,
+    pupil: Option<Single<&Pupil>>,
 ) {
-    let pupil_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
+    let pupil_mm = pupil.map_or(0.0, |p| p.diameter_mm);
     let view = frame_view(&target, &clock, &geometry, pupil_mm).with_margin(target.margin);
     if target.view != Some(view) {
         target

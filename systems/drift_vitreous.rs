@@ -15,12 +15,13 @@ use crate::eye::resources::{EyeRng, SimClock};
 pub fn drift_vitreous(
     clock: Res<SimClock>,
     mut rng: ResMut<EyeRng>,
-    mut bodies: Query<(&mut VitreousBody, &VitreousParams)>,
+    body: Option<Single<(&mut VitreousBody, &VitreousParams)>>,
     mut particles: Query<&mut VitreousParticle>,
 ) {
-    let Some((mut body, params)) = bodies.iter_mut().next() else {
+    let Some(body) = body else {
         return;
     };
+    let (mut body, params) = body.into_inner();
     let t0 = clock.time_s - clock.step_s;
     step_body(
         &mut body,

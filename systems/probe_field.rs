@@ -19,12 +19,12 @@ pub fn probe_field(
     geometry: Res<EyeGeometry>,
     mut target: ResMut<RenderTarget>,
     mut input: ResMut<AdaptationInput>,
-    pupils: Query<&Pupil>,
+    pupil: Option<Single<&Pupil>>,
 ) {
     if !target.renderer.scene().camera.eye_mode {
         return;
     }
-    let pupil_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
+    let pupil_mm = pupil.map_or(0.0, |p| p.diameter_mm);
     let view = frame_view(&target, &clock, &geometry, pupil_mm);
     let RenderTarget {
         renderer,

@@ -2,7 +2,7 @@
 //! `VitreousParticle` and `Accommodation`; writes `ApertureGrid` (transmission, field, transmitted power,
 //! phase step) and `Warnings`.
 //!
-//! Every part multiplies its transmission into one pupil-plane grid (MODEL.md §2): the pupil disc of the
+//! Every part multiplies its transmission into one pupil-plane grid (Ritschel et al. 2009, *Temporal Glare*): the pupil disc of the
 //! current diameter, the static map (fibres, cornea, retina, user image), the two lids (half-planes), the
 //! lashes (8-segment arcs), the lens particles at their grid-driven positions and the projected vitreous
 //! particles. Only the pupil's bounding box is written. Then the defocus phase φ = π ΔD r²/λ₀
@@ -10,10 +10,11 @@
 //! step between neighbouring samples exceeds π/2 a warning names the grid size that would sample it.
 
 use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
 use rayon::prelude::*;
 
 use crate::aperture::{
-    ApertureGrid, coverage, grid_needed, lash_polyline, lid_coverage, max_phase_step,
+    ApertureGrid, GridGeometry, coverage, grid_needed, lash_polyline, lid_coverage, max_phase_step,
     multiply_disc, multiply_segment, phase_coefficient, write_field,
 };
 use crate::config::ImageMode;
@@ -25,22 +26,28 @@ use crate::eye::resources::Warnings;
 use crate::psf::{Optics, PsfPlans};
 use crate::util::sums::sum_squares_f64;
 
+/// The eye's parts that the aperture draws: the one pupil and the one lens's accommodation (none when the
+/// part is off; a second eye would make the system skip, not mix the two), the lids, lashes and particles.
+#[derive(SystemParam)]
+pub struct ApertureParts<'w, 's> {
+    pupil: Option<Single<'w, 's, &'static Pupil>>,
+    accommodation: Option<Single<'w, 's, &'static Accommodation>>,
+    lids: Query<'w, 's, &'static Eyelid>,
+    lashes: Query<'w, 's, &'static Eyelash>,
+    lens_particles: Query<'w, 's, &'static LensParticle>,
+    vitreous_particles: Query<'w, 's, &'static VitreousParticle>,
+}
+
 /// Rasterises this frame's aperture and field.
-#[allow(clippy::too_many_arguments)]
 pub fn rasterise_aperture(
     optics: Res<Optics>,
     geometry: Res<EyeGeometry>,
     mut grid: ResMut<ApertureGrid>,
     mut plans: ResMut<PsfPlans>,
     mut warnings: ResMut<Warnings>,
-    pupils: Query<&Pupil>,
-    lids: Query<&Eyelid>,
-    lashes: Query<&Eyelash>,
-    lens_particles: Query<&LensParticle>,
-    vitreous_particles: Query<&VitreousParticle>,
-    accommodation: Query<&Accommodation>,
+    parts: ApertureParts,
 ) {
-    let diameter_mm = pupils.iter().next().map_or(0.0, |p| p.diameter_mm);
+    let diameter_mm = parts.pupil.as_ref().map_or(0.0, |p| p.diameter_mm);
     let radius_mm = 0.5 * diameter_mm;
     let grid_bbox_before = grid.bbox;
     let ApertureGrid {
@@ -65,67 +72,7 @@ pub fn rasterise_aperture(
     if replace {
         t.copy_from_slice(static_map);
     } else {
-        // Pupil disc × static parts × lids.
-        let upper = lids
-            .iter()
-            .find(|l| l.side == LidSide::Upper)
-            .map(|l| l.edge_mm);
-        let lower = lids
-            .iter()
-            .find(|l| l.side == LidSide::Lower)
-            .map(|l| l.edge_mm);
-        // Rows of the box in parallel (each sample is written once, so the bits do not depend on it).
-        t[bbox[0] * n..bbox[1] * n]
-            .par_chunks_mut(n)
-            .zip(static_map[bbox[0] * n..bbox[1] * n].par_chunks(n))
-            .enumerate()
-            .for_each(|(i, (t_row, static_row))| {
-                let r = bbox[0] + i;
-                let y = g.position_mm(r, 0).y;
-                let lid = upper.map_or(1.0, |e| 1.0 - lid_coverage(y, e, true, dx))
-                    * lower.map_or(1.0, |e| 1.0 - lid_coverage(y, e, false, dx));
-                if lid <= 0.0 {
-                    return;
-                }
-                for c in bbox[2]..bbox[3] {
-                    let p = g.position_mm(r, c);
-                    let disc = coverage((radius_mm - p.length()) / dx);
-                    if disc > 0.0 {
-                        t_row[c] = (disc * lid) as f32 * static_row[c];
-                    }
-                }
-            });
-        // Lashes: opaque arcs riding their lid.
-        for lash in &lashes {
-            let points = lash_polyline(
-                lash.root_mm,
-                lash.direction_rad,
-                lash.curvature_per_mm,
-                lash.length_mm,
-            );
-            for w in points.windows(2) {
-                multiply_segment(&g, t, bbox, w[0], w[1], lash.width_mm);
-            }
-        }
-        // Moving particles (lens particles on the spring grid; vitreous particles projected).
-        let reach = radius_mm + dx;
-        for p in &lens_particles {
-            if p.centre_mm.length() < reach + p.radius_mm {
-                multiply_disc(&g, t, bbox, p.centre_mm, p.radius_mm, p.transmittance);
-            }
-        }
-        for p in &vitreous_particles {
-            if p.centre_mm.length() < reach + p.projected_radius_mm {
-                multiply_disc(
-                    &g,
-                    t,
-                    bbox,
-                    p.centre_mm,
-                    p.projected_radius_mm,
-                    p.transmittance,
-                );
-            }
-        }
+        draw_parts(&g, t, static_map, bbox, radius_mm, &parts);
     }
     // Transmitted power Σ t² Δ².
     let mut power = 0.0f64;
@@ -134,7 +81,7 @@ pub fn rasterise_aperture(
     }
     // Defocus phase at the reference wavelength.
     let defocus_d =
-        geometry.refractive_error_d + accommodation.iter().next().map_or(0.0, |a| a.defocus_d);
+        geometry.refractive_error_d + parts.accommodation.as_ref().map_or(0.0, |a| a.defocus_d);
     let phase_radius = if replace { 0.5 * g.width_mm } else { radius_mm };
     let rim = optics
         .rim_phase_rad
@@ -158,4 +105,80 @@ pub fn rasterise_aperture(
     grid.pupil_diameter_mm = diameter_mm;
     grid.defocus_d = defocus_d;
     grid.max_phase_step_rad = step;
+}
+
+/// Draws the pupil disc × static map × lids into the box `bbox` of `t`, then multiplies in the lashes and
+/// the moving particles.
+fn draw_parts(
+    g: &GridGeometry,
+    t: &mut [f32],
+    static_map: &[f32],
+    bbox: [usize; 4],
+    radius_mm: f64,
+    parts: &ApertureParts,
+) {
+    let (n, dx) = (g.n, g.spacing_mm());
+    // Pupil disc × static parts × lids.
+    let upper = parts
+        .lids
+        .iter()
+        .find(|l| l.side == LidSide::Upper)
+        .map(|l| l.edge_mm);
+    let lower = parts
+        .lids
+        .iter()
+        .find(|l| l.side == LidSide::Lower)
+        .map(|l| l.edge_mm);
+    // Rows of the box in parallel (each sample is written once, so the bits do not depend on it).
+    t[bbox[0] * n..bbox[1] * n]
+        .par_chunks_mut(n)
+        .zip(static_map[bbox[0] * n..bbox[1] * n].par_chunks(n))
+        .enumerate()
+        .for_each(|(i, (t_row, static_row))| {
+            let r = bbox[0] + i;
+            let y = g.position_mm(r, 0).y;
+            let lid = upper.map_or(1.0, |e| 1.0 - lid_coverage(y, e, true, dx))
+                * lower.map_or(1.0, |e| 1.0 - lid_coverage(y, e, false, dx));
+            if lid <= 0.0 {
+                return;
+            }
+            for c in bbox[2]..bbox[3] {
+                let p = g.position_mm(r, c);
+                let disc = coverage((radius_mm - p.length()) / dx);
+                if disc > 0.0 {
+                    t_row[c] = (disc * lid) as f32 * static_row[c];
+                }
+            }
+        });
+    // Lashes: opaque arcs riding their lid.
+    for lash in &parts.lashes {
+        let points = lash_polyline(
+            lash.root_mm,
+            lash.direction_rad,
+            lash.curvature_per_mm,
+            lash.length_mm,
+        );
+        for w in points.windows(2) {
+            multiply_segment(g, t, bbox, w[0], w[1], lash.width_mm);
+        }
+    }
+    // Moving particles (lens particles on the spring grid; vitreous particles projected).
+    let reach = radius_mm + dx;
+    for p in &parts.lens_particles {
+        if p.centre_mm.length() < reach + p.radius_mm {
+            multiply_disc(g, t, bbox, p.centre_mm, p.radius_mm, p.transmittance);
+        }
+    }
+    for p in &parts.vitreous_particles {
+        if p.centre_mm.length() < reach + p.projected_radius_mm {
+            multiply_disc(
+                g,
+                t,
+                bbox,
+                p.centre_mm,
+                p.projected_radius_mm,
+                p.transmittance,
+            );
+        }
+    }
 }
