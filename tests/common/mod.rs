@@ -191,3 +191,12 @@ pub fn second_moment(plane: &[f32], n: usize) -> f64 {
     }
     m / w
 }
+
+/// The tests' random numbers: a 64-bit LCG (Knuth's MMIX constants), its top 24 bits as a float in
+/// [0, 1). Deterministic and independent of the crate's own streams.
+pub fn lcg(seed: &mut u64) -> f32 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 40) as f32) / (1u64 << 24) as f32
+}

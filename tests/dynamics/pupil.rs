@@ -1,9 +1,7 @@
 //! The pupil system in a bare world: Moon & Spencer, damped adaptation, hippus statistics.
 
-mod common;
-
+use crate::common::{bare_world, mean_sd, power_spectrum, schedule_with};
 use bevy_ecs::prelude::*;
-use common::{bare_world, mean_sd, power_spectrum, schedule_with};
 use eyeglare::config::{Config, PupilModel};
 use eyeglare::dynamics::pupil::{mean_diameter_mm, moon_spencer_mm};
 use eyeglare::eye::components::Pupil;

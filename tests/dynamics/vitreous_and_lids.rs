@@ -1,9 +1,7 @@
 //! The vitreous body and the lids in bare worlds.
 
-mod common;
-
+use crate::common::{bare_world, schedule_with};
 use bevy_ecs::prelude::*;
-use common::{bare_world, schedule_with};
 use eyeglare::config::Config;
 use eyeglare::eye::components::{
     Eyelash, Eyelid, LidAction, LidSide, VitreousBody, VitreousParticle,

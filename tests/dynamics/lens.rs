@@ -1,10 +1,8 @@
 //! The lens spring grid in a bare world: return to rest, forced response in band, bounded energy,
 //! particles riding the grid.
 
-mod common;
-
+use crate::common::{bare_world, power_spectrum, schedule_with};
 use bevy_ecs::prelude::*;
-use common::{bare_world, power_spectrum, schedule_with};
 use eyeglare::config::Config;
 use eyeglare::dynamics::lens::bilinear_position_mm;
 use eyeglare::dynamics::lens::{integrate_grid, potential_energy};

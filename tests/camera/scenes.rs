@@ -1,0 +1,186 @@
+//! Scene files: binary and malformed files refused naming file and line, an OBJ with its MTL.
+
+use super::*;
+
+fn scene_error(files: &[(&str, &str)], scene: &str) -> String {
+    let dir = std::env::temp_dir().join(format!(
+        "eyeglare-scene-{}-{}",
+        std::process::id(),
+        files.len() + scene.len()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let err = Scene::load(dir.join("scene.toml").to_str().unwrap())
+        .err()
+        .expect("the scene must be refused")
+        .to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    err
+}
+
+#[test]
+fn binary_scene_and_obj_files_are_refused() {
+    use std::path::Path;
+    let serve = |scene: &'static [u8], obj: &'static [u8]| {
+        move |p: &Path| -> std::io::Result<Vec<u8>> {
+            Ok(if p.extension().is_some_and(|e| e == "obj") {
+                obj
+            } else {
+                scene
+            }
+            .to_vec())
+        }
+    };
+    let mesh = b"[[mesh]]\npath = \"m.obj\"\n";
+    for (scene, obj, fragment) in [
+        (
+            &b"\xff\xfe\x00binary"[..],
+            &b""[..],
+            "scene.toml: not a text scene file",
+        ),
+        (
+            &mesh[..],
+            &b"v 0 0 0\n\xc3\x28\xa0\xa1"[..],
+            "m.obj: not a text OBJ file",
+        ),
+    ] {
+        let err = Scene::load_from(Path::new("scene.toml"), &serve(scene, obj))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(err.contains(fragment), "{fragment:?} not in {err}");
+        assert_eq!(err.lines().count(), 1);
+    }
+}
+
+#[test]
+fn bad_scene_files_are_refused_naming_file_and_line() {
+    let mesh = "[[mesh]]\npath = \"m.obj\"\n";
+    let cases: &[(&[(&str, &str)], &str, &[&str])] = &[
+        (
+            &[],
+            "[[mesh]]\npath = \"missing.obj\"\n",
+            &["missing.obj", "cannot read"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")],
+            mesh,
+            &["m.obj:4:", "face index \"7\"", "1..=3"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")],
+            mesh,
+            &["m.obj:2:", "\"nan\"", "finite"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv 1 0\n")],
+            mesh,
+            &["m.obj:2:", "2 coordinates"],
+        ),
+        (
+            &[(
+                "m.obj",
+                "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            )],
+            mesh,
+            &["m.obj:1:", "gone.mtl", "cannot load"],
+        ),
+        (
+            &[("m.obj", "\u{0}\u{1}\u{ff}garbage")],
+            mesh,
+            &["m.obj", "no faces"],
+        ),
+        (
+            &[("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2")],
+            mesh,
+            &["m.obj:4:", "face with 2 corners"],
+        ),
+        (
+            &[
+                (
+                    "m.obj",
+                    "mtllib m.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+                ),
+                ("m.mtl", "newmtl a\nKe 1 -5 1\n"),
+            ],
+            mesh,
+            &["m.obj", "material \"a\"", "Ke allowed finite values >= 0"],
+        ),
+        (&[], "[camera]\nvfov_deg = ", &["scene.toml:2:"]),
+        (
+            // Found by the scene fuzz target: tobj panicked on a colour with two numbers.
+            &[
+                (
+                    "m.obj",
+                    "mtllib m.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+                ),
+                ("m.mtl", "newmtl a\nKd 0.8 080\n"),
+            ],
+            mesh,
+            &["m.mtl:2:", "Kd 0.8 080", "three numbers"],
+        ),
+        (
+            &[],
+            "[camera]\nvfov_deg = 400.0\n",
+            &["scene.toml", "camera.vfov_deg = 400", "1..=170"],
+        ),
+        (
+            &[],
+            "[camera]\nfocus = 3\n",
+            &["scene.toml:2:", "unknown field `focus`"],
+        ),
+        (
+            &[],
+            "[[light]]\nkind = \"laser\"\nposition = [0, 0, 0]\nintensity_cd = 1\n",
+            &["scene.toml:2:", "unknown variant `laser`"],
+        ),
+        (
+            &[],
+            "[[light]]\nkind = \"point\"\nposition = [0, 0, 0]\nintensity_cd = -5\n",
+            &["light[0]", "-5"],
+        ),
+        (
+            &[],
+            "[camera]\neye = [0, 0, 0]\nlook_at = [0, 0, 0]\n",
+            &["camera.look_at equals camera.eye"],
+        ),
+    ];
+    for (files, scene, fragments) in cases {
+        let err = scene_error(files, scene);
+        for f in *fragments {
+            assert!(err.contains(f), "{f:?} not in {err:?}");
+        }
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
+
+#[test]
+fn an_obj_scene_with_mtl_loads_and_renders_its_emission() {
+    let dir = std::env::temp_dir().join(format!("eyeglare-obj-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("quad.mtl"), "newmtl glow\nKd 0 0 0\nKe 10 20 30\n").unwrap();
+    std::fs::write(
+        dir.join("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nusemtl glow\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nwidth = 32\nheight = 32\n[[mesh]]\npath = \"quad.obj\"\nemission_scale = 2.0\n[sky]\nradiance_cd_m2 = 0.0\n",
+    )
+    .unwrap();
+    let scene = Scene::load(dir.join("scene.toml").to_str().unwrap()).unwrap();
+    assert_eq!(scene.triangles.len(), 2);
+    let (image, _) = render(scene);
+    assert_eq!(
+        image.rgb[16 * 32 + 16],
+        [20.0, 40.0, 60.0],
+        "Ke × emission_scale at the centre"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

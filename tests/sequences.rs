@@ -1,0 +1,309 @@
+//! The sequence machinery end to end: resume after a real kill and shards give byte-identical frames,
+//! `apply` takes every input kind, and outputs do not depend on the thread count.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use eyeglare::util::image::HdrImage;
+
+fn eyeglare() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("eyeglare-glare-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// A small scene (160 × 90, an emissive quad, a lamp) and a fast config (128² PSFs).
+fn fixture(dir: &Path) -> (PathBuf, PathBuf) {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(
+        dir.join("lamp.mtl"),
+        "newmtl bulb\nKd 0 0 0\nKe 20000 18000 12000\nnewmtl wall\nKd 0.5 0.5 0.5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("lamp.obj"),
+        "mtllib lamp.mtl\nusemtl wall\nv -5 -1 -6\nv 5 -1 -6\nv 5 4 -6\nv -5 4 -6\nf 1 2 3 4\nusemtl bulb\nv -0.05 0.95 -5\nv 0.05 0.95 -5\nv 0.05 1.05 -5\nv -0.05 1.05 -5\nf 5 6 7 8\n",
+    )
+    .unwrap();
+    let scene = dir.join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\neye = [0, 1, 0]\nlook_at = [0, 1, -5]\nwidth = 160\nheight = 90\nvfov_deg = 20\neye_mode = true\n\
+         [[mesh]]\npath = \"lamp.obj\"\n[[light]]\nkind = \"point\"\nposition = [0, 2, -3]\nintensity_cd = 50\n",
+    )
+    .unwrap();
+    let config = dir.join("fast.toml");
+    std::fs::write(&config, "[aperture]\ngrid = 128\n[glare]\nscale = 4.0\n").unwrap();
+    (scene, config)
+}
+
+fn render_args<'a>(
+    scene: &'a Path,
+    config: &'a Path,
+    out: &'a Path,
+    frames: &'a str,
+) -> Vec<String> {
+    [
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--frames",
+        frames,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn frame_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+    for sub in [dir.to_path_buf(), dir.join("psf")] {
+        let Ok(entries) = std::fs::read_dir(&sub) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if (name.starts_with("frame_") || name.starts_with("psf_")) && e.path().is_file() {
+                files.push((name, std::fs::read(e.path()).unwrap()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn resume_after_kill_and_shards_are_byte_identical() {
+    let base = temp("resume");
+    let (scene, config) = fixture(&base);
+    let frames = "60";
+    // The uninterrupted reference.
+    let reference = base.join("reference");
+    let o = eyeglare()
+        .args(render_args(&scene, &config, &reference, frames))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expected = frame_files(&reference);
+    assert_eq!(
+        expected.len(),
+        180,
+        "60 frames: frame EXR + PNG and the PSF"
+    );
+    // Killed with SIGKILL at several moments, resumed each time.
+    let killed = base.join("killed");
+    let mut kills = 0;
+    for (attempt, wait_ms) in [120u64, 500, 300].iter().enumerate() {
+        let mut args = render_args(&scene, &config, &killed, frames);
+        if attempt > 0 {
+            args.push("--resume".into());
+        }
+        let mut child = eyeglare().args(&args).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(*wait_ms));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL on Unix
+            kills += 1;
+        }
+        let _ = child.wait();
+    }
+    let mut args = render_args(&scene, &config, &killed, frames);
+    args.push("--resume".into());
+    let o = eyeglare().args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        kills >= 1,
+        "the runs finished before any kill; the test did not exercise a kill"
+    );
+    let got = frame_files(&killed);
+    assert_eq!(got.len(), expected.len());
+    for ((na, a), (nb, b)) in expected.iter().zip(&got) {
+        assert_eq!(na, nb);
+        assert!(a == b, "{na} differs after kill and resume");
+    }
+    // No temporary files remain.
+    assert!(
+        std::fs::read_dir(&killed)
+            .unwrap()
+            .flatten()
+            .all(|e| !e.file_name().to_string_lossy().contains(".tmp-"))
+    );
+    // Shards 0..23 and 23..60 rendered separately equal the full run.
+    for (name, range) in [("shard_a", "0..23"), ("shard_b", "23..60")] {
+        let mut args = render_args(&scene, &config, &base.join(name), frames);
+        args.extend(["--frame-range".into(), range.into()]);
+        let o = eyeglare().args(&args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let mut shards = frame_files(&base.join("shard_a"));
+    shards.extend(frame_files(&base.join("shard_b")));
+    shards.sort();
+    assert_eq!(shards.len(), expected.len());
+    for ((na, a), (nb, b)) in expected.iter().zip(&shards) {
+        assert_eq!(na, nb);
+        assert!(a == b, "{na} differs between the shard and the full run");
+    }
+    // A non-empty folder is refused without --force or --resume, and nothing is written.
+    let before = frame_files(&reference);
+    let o = eyeglare()
+        .args(render_args(&scene, &config, &reference, frames))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not empty"));
+    assert!(frame_files(&reference) == before);
+    let _ = std::fs::remove_dir_all(base);
+}
+
+#[test]
+fn apply_takes_exr_hdr_png_and_folders() {
+    let base = temp("apply");
+    std::fs::create_dir_all(base.join("seq")).unwrap();
+    // An HDR frame with one bright light, written as EXR, Radiance HDR and an LDR PNG.
+    let (w, h) = (64usize, 48usize);
+    let mut img = HdrImage::new(w, h);
+    for p in &mut img.rgb {
+        *p = [0.5, 0.5, 0.5];
+    }
+    img.rgb[20 * w + 30] = [5e4, 4e4, 3e4];
+    let exr = eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap();
+    std::fs::write(base.join("still.exr"), &exr).unwrap();
+    for k in 0..3 {
+        std::fs::write(base.join("seq").join(format!("f{k}.exr")), &exr).unwrap();
+    }
+    let hdr = image::Rgb32FImage::from_fn(w as u32, h as u32, |x, y| {
+        image::Rgb(img.rgb[y as usize * w + x as usize])
+    });
+    image::DynamicImage::ImageRgb32F(hdr)
+        .save(base.join("still.hdr"))
+        .unwrap();
+    let png = image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        image::Rgb(if (x, y) == (30, 20) {
+            [255; 3]
+        } else {
+            [40; 3]
+        })
+    });
+    png.save(base.join("still.png")).unwrap();
+    let config = base.join("fast.toml");
+    std::fs::write(&config, "[aperture]\ngrid = 128\n").unwrap();
+    for (input, frames) in [
+        ("still.exr", 3usize),
+        ("still.hdr", 2),
+        ("still.png", 2),
+        ("seq", 3),
+    ] {
+        let out = base.join(format!("out-{input}"));
+        let mut args = vec![
+            "apply".to_string(),
+            base.join(input).display().to_string(),
+            "--vfov-deg".into(),
+            "10".into(),
+        ];
+        args.extend([
+            "--config".into(),
+            config.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+            "--quiet".into(),
+        ]);
+        if input != "seq" {
+            args.extend(["--frames".into(), frames.to_string()]);
+        }
+        let o = eyeglare().args(&args).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{input}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let files = frame_files(&out);
+        assert_eq!(
+            files
+                .iter()
+                .filter(|(n, _)| n.ends_with(".exr") && n.starts_with("frame_"))
+                .count(),
+            frames,
+            "{input}"
+        );
+        // The bright pixel's light spread to its neighbours.
+        let frame = eyeglare::io::read::load_input_frame(&out.join("frame_0000.exr"), 1.0).unwrap();
+        assert!(
+            frame.rgb[20 * w + 31][1] > frame.rgb[40 * w + 5][1],
+            "{input}: no glare next to the light"
+        );
+    }
+    // Refused: a non-empty folder, a missing vfov, a missing file.
+    let out = base.join("out-still.exr");
+    let o = eyeglare()
+        .args([
+            "apply",
+            base.join("still.exr").to_str().unwrap(),
+            "--vfov-deg",
+            "10",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let o = eyeglare()
+        .args([
+            "apply",
+            base.join("still.exr").to_str().unwrap(),
+            "--out",
+            base.join("x").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--vfov-deg"));
+    let o = eyeglare()
+        .args([
+            "apply",
+            "/nonexistent.exr",
+            "--vfov-deg",
+            "10",
+            "--out",
+            base.join("y").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!base.join("x").exists() && !base.join("y").exists());
+    let _ = std::fs::remove_dir_all(base);
+}
+
+#[test]
+fn outputs_do_not_depend_on_the_thread_count() {
+    let base = temp("threads");
+    let (scene, config) = fixture(&base);
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = base.join(format!("t{threads}"));
+        let o = eyeglare()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(render_args(&scene, &config, &out, "6"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut files = frame_files(&out);
+        files.push((
+            "state.csv".into(),
+            std::fs::read(out.join("state.csv")).unwrap(),
+        ));
+        outputs.push(files);
+    }
+    assert_eq!(outputs[0].len(), outputs[1].len());
+    for ((na, a), (_, b)) in outputs[0].iter().zip(&outputs[1]) {
+        assert!(a == b, "{na} differs between 1 and 2 threads");
+    }
+    let _ = std::fs::remove_dir_all(base);
+}
