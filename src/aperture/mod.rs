@@ -1,7 +1,8 @@
 //! The pupil-plane aperture: an N × N grid of complex amplitude transmission P(x, y) over a physical width
 //! L mm, and the anti-aliased coverage primitives that draw the eye's parts into it.
 //!
-//! Conventions (MODEL.md §2, §4):
+//! Conventions (after Ritschel et al. 2009, *Temporal Glare*, and the DTU 02941 lecture "Glare and
+//! Fourier Optics", Frisvad 2018):
 //! - Sample (row r, column c) sits at x = (c − N/2)·Δ, y = (N/2 − r)·Δ mm, Δ = L/N: the optical axis is on
 //!   the sample (N/2, N/2), x to the right, y up, row 0 at the top.
 //! - Values are amplitude transmittances t ∈ [0, 1] (the field multiplier); the transmitted power of a frame

@@ -4,17 +4,14 @@
 //! Every error is printed as one line `eyeglare: error: …` naming the file, key, value and what is allowed;
 //! input and usage errors exit with code 2, runtime failures (disk, permissions) with 1.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 
+use super::args::{ApplyArgs, BenchArgs, BudgetArgs, DemoArgs, PsfArgs, RenderArgs, SimulateArgs};
 use super::commands;
 use crate::config::Config;
-use crate::error::{ConfigError, Error};
-use crate::export::frames::RunOptions;
-
-/// Most frames one run may ask for.
-pub const MAX_FRAMES: u64 = 1_000_000;
+use crate::error::Error;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -45,137 +42,6 @@ enum Command {
     Bench(BenchArgs),
     /// The main job on embedded defaults: 2 s of the demo night street at 24 fps with glare, into out/demo.
     Demo(DemoArgs),
-}
-
-#[derive(Args, Debug)]
-pub(super) struct RunArgs {
-    /// Config file (TOML); see `eyeglare config`.
-    #[arg(long, value_name = "FILE")]
-    pub(super) config: Option<PathBuf>,
-    /// Frames, 1..=1000000 [default: 2 s at the frame rate].
-    #[arg(long, value_name = "N")]
-    pub(super) frames: Option<u64>,
-    /// Frames per second, 1..=1000 (overrides run.fps; fixed dt = 1/fps).
-    #[arg(long, value_name = "HZ")]
-    pub(super) fps: Option<f64>,
-    /// Seed of all random streams, 0..=2^63-1 (overrides run.seed).
-    #[arg(long, value_name = "S")]
-    pub(super) seed: Option<u64>,
-    /// Print nothing but errors.
-    #[arg(long)]
-    pub(super) quiet: bool,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct OutArgs {
-    /// Output folder (created; must be empty unless --force or --resume).
-    #[arg(long, value_name = "DIR")]
-    pub(super) out: PathBuf,
-    /// Overwrite files in a non-empty output folder.
-    #[arg(long)]
-    pub(super) force: bool,
-    /// Keep the frames already complete in the output folder and write the rest.
-    #[arg(long)]
-    pub(super) resume: bool,
-    /// Only frames A..B (half-open, 0-based): a shard of a longer sequence.
-    #[arg(long, value_name = "A..B")]
-    pub(super) frame_range: Option<String>,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct SimulateArgs {
-    #[command(flatten)]
-    pub(super) run: RunArgs,
-    /// Output folder (created; must be empty unless --force).
-    #[arg(long, value_name = "DIR")]
-    pub(super) out: PathBuf,
-    /// Overwrite files in a non-empty output folder.
-    #[arg(long)]
-    pub(super) force: bool,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct PsfArgs {
-    #[command(flatten)]
-    pub(super) run: RunArgs,
-    #[command(flatten)]
-    pub(super) out: OutArgs,
-    /// Aperture samples per side, 2^a·3^b in 64..=4096 (overrides aperture.grid).
-    #[arg(long, value_name = "N")]
-    pub(super) grid: Option<u32>,
-    /// Aperture image, PNG or EXR, grey = amplitude transmission (overrides aperture.image).
-    #[arg(long, value_name = "FILE")]
-    pub(super) aperture: Option<PathBuf>,
-    /// Write only the monochromatic PSF at optics.reference_nm (EXR channel Y).
-    #[arg(long)]
-    pub(super) mono: bool,
-    /// Also write each frame's aperture transmission as aperture_NNNN.png (16-bit grey).
-    #[arg(long)]
-    pub(super) save_aperture: bool,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct RenderArgs {
-    #[command(flatten)]
-    pub(super) run: RunArgs,
-    #[command(flatten)]
-    pub(super) out: OutArgs,
-    /// Scene file (TOML) or `demo` for the built-in night street.
-    #[arg(long, value_name = "FILE|demo", default_value = "demo")]
-    pub(super) scene: String,
-    /// Write the rendered frames without glare.
-    #[arg(long)]
-    pub(super) no_glare: bool,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct ApplyArgs {
-    /// An EXR or Radiance .hdr image (linear, cd/m²), a PNG/JPEG (sRGB, scaled by --peak-luminance), or a
-    /// folder of EXR frames.
-    pub(super) input: PathBuf,
-    #[command(flatten)]
-    pub(super) run: RunArgs,
-    #[command(flatten)]
-    pub(super) out: OutArgs,
-    /// Vertical field of view of the input in degrees, 0.1..=170 (sets the angular size of a pixel).
-    #[arg(long, value_name = "DEG")]
-    pub(super) vfov_deg: f64,
-    /// Luminance in cd/m² of an LDR input's white (1.0), 1e-6..=1e9.
-    #[arg(long, value_name = "CD_M2", default_value_t = 1000.0)]
-    pub(super) peak_luminance: f64,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct BudgetArgs {
-    /// Config file (TOML); see `eyeglare config`.
-    #[arg(long, value_name = "FILE")]
-    pub(super) config: Option<PathBuf>,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct BenchArgs {
-    /// Config file (TOML); its aperture.grid sets the PSF size.
-    #[arg(long, value_name = "FILE")]
-    pub(super) config: Option<PathBuf>,
-    /// Frame width for the glare and ray-cast stages, pixels, 16..=16384.
-    #[arg(long, default_value_t = 1920)]
-    pub(super) width: usize,
-    /// Frame height, pixels, 16..=16384.
-    #[arg(long, default_value_t = 1080)]
-    pub(super) height: usize,
-    /// Timed runs per stage (median), 3..=1000.
-    #[arg(long, default_value_t = 15)]
-    pub(super) runs: usize,
-}
-
-#[derive(Args, Debug)]
-pub(super) struct DemoArgs {
-    /// Output folder [default: out/demo].
-    #[arg(long, value_name = "DIR", default_value = "out/demo")]
-    pub(super) out: PathBuf,
-    /// Print nothing but errors.
-    #[arg(long)]
-    pub(super) quiet: bool,
 }
 
 /// Runs the command line and returns the process exit code.
@@ -220,17 +86,6 @@ pub fn main() -> i32 {
     }
 }
 
-pub(super) fn cli_error(flag: &str, key: &str, value: String, allowed: &str) -> Error {
-    Error::Config {
-        file: flag.to_string(),
-        source: ConfigError {
-            key: key.into(),
-            value,
-            allowed: allowed.into(),
-        },
-    }
-}
-
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Some(Command::Config) => {
@@ -246,70 +101,4 @@ fn run(cli: Cli) -> Result<(), Error> {
         Some(Command::Demo(args)) => commands::demo(&args.out, args.quiet),
         None => commands::demo(Path::new("out/demo"), false),
     }
-}
-
-/// Output options from the flags; `--frame-range A..B` must lie within 0..=frames with A < B.
-pub(super) fn run_options(out: &OutArgs, quiet: bool, frames: u64) -> Result<RunOptions, Error> {
-    if out.force && out.resume {
-        return Err(Error::Usage(
-            "--force and --resume: allowed one of them".into(),
-        ));
-    }
-    let range = match &out.frame_range {
-        None => None,
-        Some(text) => {
-            let parsed = text.split_once("..").and_then(|(a, b)| {
-                Some((a.trim().parse::<u64>().ok()?, b.trim().parse::<u64>().ok()?))
-            });
-            match parsed {
-                Some((a, b)) if a < b && b <= frames => Some((a, b)),
-                _ => {
-                    return Err(cli_error(
-                        "--frame-range",
-                        "frame_range",
-                        text.clone(),
-                        &format!("A..B with 0 <= A < B <= {frames} (--frames)"),
-                    ));
-                }
-            }
-        }
-    };
-    Ok(RunOptions {
-        force: out.force,
-        resume: out.resume,
-        quiet,
-        range,
-    })
-}
-
-/// Loads the config and applies command-line overrides, validating the result.
-pub(super) fn resolve(args: &RunArgs) -> Result<(Config, u64), Error> {
-    let mut config = match &args.config {
-        Some(path) => Config::load(path)?,
-        None => Config::default(),
-    };
-    if let Some(fps) = args.fps {
-        config.run.fps = fps;
-        config.validate().map_err(|e| Error::Config {
-            file: "--fps".into(),
-            source: e,
-        })?;
-    }
-    if let Some(seed) = args.seed {
-        config.run.seed = seed;
-        config.validate().map_err(|e| Error::Config {
-            file: "--seed".into(),
-            source: e,
-        })?;
-    }
-    let frames = args.frames.unwrap_or((2.0 * config.run.fps).round() as u64);
-    if !(1..=MAX_FRAMES).contains(&frames) {
-        return Err(cli_error(
-            "--frames",
-            "frames",
-            frames.to_string(),
-            &format!("1..={MAX_FRAMES}"),
-        ));
-    }
-    Ok((config, frames))
 }

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::cli::{
+use super::args::{
     ApplyArgs, BenchArgs, BudgetArgs, PsfArgs, RenderArgs, SimulateArgs, cli_error, resolve,
     run_options,
 };

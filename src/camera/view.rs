@@ -1,4 +1,5 @@
-//! The lectures' camera model with a thin lens (MODEL.md §1; Cook, Porter & Carpenter 1984).
+//! The lectures' camera model with a thin lens (DTU 02941 lecture "Camera and Eye Models", Frisvad
+//! 2018; Cook, Porter & Carpenter 1984).
 //!
 //! Extrinsic: eye e, view point p, up u; basis w = (p − e)/|p − e|, x̂ = w × u normalised, ŷ = x̂ × w.
 //! Intrinsic: vertical field of view φ, resolution W × H. The ray through image point (s, t) in [−1, 1]²
@@ -15,7 +16,7 @@
 //! each displaced camera sheared so the plane of focus maps to the same pixels (the same aim as above),
 //! images averaged. By the same similar triangles its blur on the plane of focus is δ∞|z − z_d|/z, i.e.
 //! δ∞|z − z_d|/z · H/(2 z_d tan(φ/2)) pixels: the thin-lens blur scaled by δ∞/ℓ = f/(z_d − f).
-//! (MODEL.md quotes δ_model = (z_d/z)·δ for this variant; the geometry as described gives the formula
+//! (The lecture notes quote δ_model = (z_d/z)·δ for this variant; the geometry as described gives the formula
 //! above, which the tests check.)
 
 use glam::Vec3;

@@ -1,9 +1,5 @@
-//! The key table of the config: each key's allowed values and doc line, stated once, and the commented
-//! default file that `eyeglare config` prints from it. [`super::validate`] checks a config against it.
-
-use std::fmt::Write as _;
-
-use super::Config;
+//! The key table of the config: each key's allowed values and doc line, stated once.
+//! [`super::validate`] checks a config against it and [`super::print`] prints the default file from it.
 
 /// What values a key allows.
 #[derive(Clone, Copy, Debug)]
@@ -155,46 +151,6 @@ pub const KEYS: &[KeySpec] = &[
     k("tonemap.curve",                  Choice(&["gamma", "filmic"]),          "PNG tone curve: gamma 2.2 or filmic"),
     e("tonemap.exposure_ev",            Range(-40.0, 40.0),                    "fixed exposure, EV (scale 2^EV per cd/m²); unset = automatic from the adaptation luminance", "-3.0"),
 ];
-
-impl Config {
-    /// The complete default config as commented TOML: every key, its unit and range, its default.
-    pub fn default_toml() -> String {
-        let value =
-            toml::Value::try_from(Config::default()).expect("the default config serialises");
-        let mut out = String::from(
-            "# eyeglare configuration: every key, its unit and allowed range, and its default value.\n\
-             # All keys are optional. Keys marked (unset) are commented out: remove the '#' to set them.\n",
-        );
-        let mut section = "";
-        for spec in KEYS {
-            let (table, name) = spec.key.split_once('.').expect("keys are dotted");
-            if table != section {
-                let _ = write!(out, "\n[{table}]\n");
-                section = table;
-            }
-            let allowed = describe(spec.allowed);
-            match lookup(&value, spec.key) {
-                Some(v) => {
-                    let _ = writeln!(out, "# {} ({allowed})", spec.doc);
-                    let _ = writeln!(out, "{name} = {}", render(v));
-                }
-                None => {
-                    let _ = writeln!(out, "# {} ({allowed}) (unset)", spec.doc);
-                    let _ = writeln!(out, "# {name} = {}", spec.example.unwrap_or(""));
-                }
-            }
-        }
-        out
-    }
-}
-
-/// A value as the default file prints it.
-fn render(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Array(a) if a.is_empty() => "[]".into(),
-        other => other.to_string(),
-    }
-}
 
 /// What `allowed` allows, as errors and the default file say it.
 pub(super) fn describe(allowed: Allowed) -> String {

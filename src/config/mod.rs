@@ -49,6 +49,7 @@ pub struct Config {
 mod keys;
 mod optics;
 mod parts;
+mod print;
 mod validate;
 
 pub use keys::{Allowed, KEYS, KeySpec};

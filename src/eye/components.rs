@@ -3,7 +3,8 @@
 //! Coordinates are in the pupil plane, in mm, x to the right and y up as seen from the front of the eye,
 //! origin at the pupil centre. Structures in other planes (lids and lashes in front; lens, vitreous, retina
 //! behind) carry their position already projected onto the pupil plane where they are drawn, so the aperture
-//! stage multiplies transmissions on one grid (MODEL.md §2).
+//! stage multiplies transmissions on one grid, as Ritschel et al. 2009 (*Temporal Glare*) draw every
+//! part into one pupil-plane aperture.
 
 use bevy_ecs::prelude::*;
 use glam::{DVec2, DVec3};

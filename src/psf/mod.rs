@@ -1,4 +1,6 @@
-//! The eye's point spread function from its pupil-plane field (Fresnel / Fourier optics; MODEL.md §4).
+//! The eye's point spread function from its pupil-plane field (Fresnel / Fourier optics;
+//! Goodman, *Introduction to Fourier Optics*, ch. 4–6; the DTU 02941 lecture "Glare and Fourier Optics",
+//! Frisvad 2018).
 //!
 //! For an eye focused on a distant point, the retinal intensity is |F{P}|² with P = t·exp(iπ ΔD r²/λ)
 //! (the quadratic phase of the lens cancels the focusing term and leaves the defocus ΔD; Ritschel et al.

@@ -5,11 +5,8 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::camera::scene::obj::{bad, load_obj};
-use crate::camera::scene::types::{Scene, SceneFile};
+use crate::camera::scene::types::{FileReader, Scene, SceneFile};
 use crate::error::Error;
-
-/// Reads a whole file: how a scene reaches its scene file, OBJs and MTLs.
-pub type FileReader = dyn Fn(&Path) -> std::io::Result<Vec<u8>>;
 
 impl Scene {
     /// Loads `demo` (built in) or a scene file.

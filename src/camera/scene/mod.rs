@@ -11,5 +11,4 @@ pub mod load;
 pub mod obj;
 pub mod types;
 
-pub use load::FileReader;
 pub use types::*;

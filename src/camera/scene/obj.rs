@@ -6,8 +6,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat3, Vec3};
 
 use crate::camera::geometry::Triangle;
-use crate::camera::scene::load::FileReader;
-use crate::camera::scene::types::{Material, MeshEntry, Scene};
+use crate::camera::scene::types::{FileReader, Material, MeshEntry, Scene};
 use crate::error::Error;
 
 /// A scene error naming the file and, when known (`line` > 0), the line.

@@ -1,6 +1,8 @@
 //! What a scene is: its camera (with keyframes and lens model), meshes, materials, lights and sky, as the
 //! scene file spells them and as the renderer reads them.
 
+use std::path::Path;
+
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -204,3 +206,6 @@ pub struct Scene {
     /// Camera.
     pub camera: CameraConfig,
 }
+
+/// Reads a whole file: how a scene reaches its scene file, OBJs and MTLs.
+pub type FileReader = dyn Fn(&Path) -> std::io::Result<Vec<u8>>;
