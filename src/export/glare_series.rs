@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::camera::render::{RenderTarget, Renderer};
-use crate::camera::scene::Scene;
+use crate::camera::scene::{CameraConfig, Scene};
 use crate::config::Config;
 use crate::error::Error;
 use crate::export::contact::{contact_sheet, thumbnail};
@@ -55,6 +55,41 @@ struct GlareRun {
     peak_cd_m2: f64,
 }
 
+/// A ray-cast run's simulation: the renderer (its BVH built here) as the camera stage, and in eye mode the
+/// eye starting adapted to the frame-0 field (written into `config`) with the camera driving the pupil.
+fn scene_simulation(
+    config: &mut Config,
+    scene: Box<Scene>,
+) -> Result<(Simulation, CameraConfig), Error> {
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let margin = config.glare.max_margin_px as usize;
+    let estimate =
+        crate::export::memory::estimate_bytes(config, Some((w, h, margin)), scene.triangles.len());
+    crate::export::memory::check_fits(estimate, "render")?;
+    let renderer = Renderer::new(*scene);
+    let camera = renderer.scene().camera.clone();
+    if camera.eye_mode {
+        // Start adapted to the scene's frame-0 field.
+        let view = crate::camera::view::CameraView::at(&camera, 0.0, Some(0.0), None);
+        config.adaptation.luminance_cd_m2 = crate::camera::render::probe_luminance(
+            &renderer,
+            &view,
+            config.run.seed,
+            0,
+            &mut HdrImage::new(1, 1),
+        )
+        .clamp(1e-6, 1e9);
+    }
+    let mut sim = Simulation::new(config);
+    if camera.eye_mode {
+        sim.world
+            .remove_resource::<crate::eye::resources::LuminanceSchedule>();
+    }
+    sim.world
+        .insert_resource(RenderTarget::new(renderer, config.run.seed));
+    Ok((sim, camera))
+}
+
 /// Checks the memory estimate, builds the renderer or reads the first input frame, and inserts the
 /// simulation's camera, optics and composite resources.
 fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<GlareRun, Error> {
@@ -62,35 +97,8 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
     let mut sim;
     let (width, height, vfov, with_margin, inputs, peak) = match source {
         FrameSource::Scene(scene) => {
-            let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-            let margin = config.glare.max_margin_px as usize;
-            let estimate = crate::export::memory::estimate_bytes(
-                &config,
-                Some((w, h, margin)),
-                scene.triangles.len(),
-            );
-            crate::export::memory::check_fits(estimate, "render")?;
-            let renderer = Renderer::new(*scene);
-            let camera = renderer.scene().camera.clone();
-            if camera.eye_mode {
-                // Start adapted to the scene's frame-0 field.
-                let view = crate::camera::view::CameraView::at(&camera, 0.0, Some(0.0), None);
-                config.adaptation.luminance_cd_m2 = crate::camera::render::probe_luminance(
-                    &renderer,
-                    &view,
-                    config.run.seed,
-                    0,
-                    &mut HdrImage::new(1, 1),
-                )
-                .clamp(1e-6, 1e9);
-            }
-            sim = Simulation::new(&config);
-            if camera.eye_mode {
-                sim.world
-                    .remove_resource::<crate::eye::resources::LuminanceSchedule>();
-            }
-            sim.world
-                .insert_resource(RenderTarget::new(renderer, config.run.seed));
+            let (s, camera) = scene_simulation(&mut config, scene)?;
+            sim = s;
             (
                 camera.width as usize,
                 camera.height as usize,

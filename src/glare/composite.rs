@@ -2,9 +2,11 @@
 //! plus margin, the PSF → kernel resampling tables, and the output buffers. See `convolve` for the maths.
 
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 use crate::config::GlareConfig;
 use crate::glare::convolve::{Convolver, KernelResampler, kernel_radius};
+use crate::util::colour::luminance;
 use crate::util::image::HdrImage;
 
 /// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
@@ -95,4 +97,69 @@ impl Composite {
             closed: false,
         }
     }
+}
+
+/// Scales each kernel channel to sum 1 (in f64; an all-zero channel stays zero).
+pub fn normalise_kernels(kernels: &mut [Vec<f32>; 3]) {
+    for kernel in kernels.iter_mut() {
+        let sum: f64 = kernel.iter().map(|&v| f64::from(v)).sum();
+        let inv = if sum > 0.0 { (1.0 / sum) as f32 } else { 0.0 };
+        kernel.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+
+/// Splits the source: pixels whose luminance is above `threshold` (all pixels when it is 0) go into the
+/// three `bright` planes, the others as zero there. Rows in parallel.
+pub fn split_bright(src: &HdrImage, threshold: f32, bright: &mut [Vec<f32>; 3]) {
+    let fw = src.width;
+    let [b0, b1, b2] = bright;
+    src.rgb
+        .par_chunks(fw)
+        .zip(b0.par_chunks_mut(fw))
+        .zip(b1.par_chunks_mut(fw))
+        .zip(b2.par_chunks_mut(fw))
+        .for_each(|(((src, b0), b1), b2)| {
+            for (((p, r), g), b) in src
+                .iter()
+                .zip(b0.iter_mut())
+                .zip(b1.iter_mut())
+                .zip(b2.iter_mut())
+            {
+                let convolve = threshold <= 0.0 || luminance(glam::Vec3::from(*p)) > threshold;
+                let keep = if convolve { 1.0 } else { 0.0 };
+                (*r, *g, *b) = (p[0] * keep, p[1] * keep, p[2] * keep);
+            }
+        });
+}
+
+/// The output frame: the convolved bright part plus what passed through (the source minus its bright
+/// part), cropped by the margin `m`. Rows in parallel.
+pub fn crop_and_restore(
+    src: &HdrImage,
+    bright: [&[f32]; 3],
+    convolved: [&[f32]; 3],
+    m: usize,
+    output: &mut HdrImage,
+) {
+    let [b0, b1, b2] = bright;
+    let [o0, o1, o2] = convolved;
+    let (w, fw) = (output.width, src.width);
+    output
+        .rgb
+        .par_chunks_exact_mut(w)
+        .enumerate()
+        .for_each(|(y, dst)| {
+            let i = (y + m) * fw + m;
+            let p = &src.rgb[i..i + w];
+            let (b0, b1, b2) = (&b0[i..i + w], &b1[i..i + w], &b2[i..i + w]);
+            let (o0, o1, o2) = (&o0[i..i + w], &o1[i..i + w], &o2[i..i + w]);
+            for (x, pixel) in dst.iter_mut().enumerate() {
+                let p = p[x];
+                *pixel = [
+                    o0[x] + (p[0] - b0[x]),
+                    o1[x] + (p[1] - b1[x]),
+                    o2[x] + (p[2] - b2[x]),
+                ];
+            }
+        });
 }

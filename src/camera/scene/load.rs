@@ -5,7 +5,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::camera::scene::obj::{bad, load_obj};
-use crate::camera::scene::types::{FileReader, Scene, SceneFile};
+use crate::camera::scene::types::{CameraConfig, FileReader, Scene, SceneFile};
 use crate::error::Error;
 
 impl Scene {
@@ -48,9 +48,61 @@ impl Scene {
     }
 }
 
+/// Every value of a scene file within what is allowed, before any mesh is read.
 fn validate_file(file: &SceneFile, path: &Path) -> Result<(), Error> {
+    validate_camera(&file.camera, path)?;
     let c = &file.camera;
-    let finite3 = |v: &[f32; 3]| v.iter().all(|x| x.is_finite());
+    let check = |ok: bool, what: String| if ok { Ok(()) } else { Err(bad(path, 0, what)) };
+    for (i, k) in c.keyframes.iter().enumerate() {
+        check(
+            k.time_s.is_finite() && finite3(&k.eye) && finite3(&k.look_at),
+            format!("camera.keyframes[{i}]: allowed finite numbers"),
+        )?;
+    }
+    for (i, l) in file.light.iter().enumerate() {
+        check(
+            finite3(&l.position)
+                && finite3(&l.direction)
+                && l.intensity_cd.is_finite()
+                && l.intensity_cd >= 0.0,
+            format!(
+                "light[{i}]: position, direction finite and intensity_cd = {} >= 0 allowed",
+                l.intensity_cd
+            ),
+        )?;
+        check(
+            l.colour.iter().all(|x| x.is_finite() && *x >= 0.0),
+            format!("light[{i}].colour: allowed finite values >= 0"),
+        )?;
+        check(
+            (0.1..=90.0).contains(&l.cone_deg),
+            format!("light[{i}].cone_deg = {}: allowed 0.1..=90", l.cone_deg),
+        )?;
+    }
+    check(
+        file.sky.radiance_cd_m2.is_finite() && file.sky.radiance_cd_m2 >= 0.0,
+        format!(
+            "sky.radiance_cd_m2 = {}: allowed finite >= 0",
+            file.sky.radiance_cd_m2
+        ),
+    )?;
+    for (i, m) in file.mesh.iter().enumerate() {
+        check(
+            m.scale.is_finite()
+                && m.scale > 0.0
+                && m.emission_scale.is_finite()
+                && m.emission_scale >= 0.0,
+            format!(
+                "mesh[{i}]: scale = {} > 0 and emission_scale = {} >= 0 allowed",
+                m.scale, m.emission_scale
+            ),
+        )?;
+    }
+    Ok(())
+}
+
+/// The camera's basis and intrinsics within their allowed values.
+fn validate_camera(c: &CameraConfig, path: &Path) -> Result<(), Error> {
     let check = |ok: bool, what: String| if ok { Ok(()) } else { Err(bad(path, 0, what)) };
     check(
         finite3(&c.eye) && finite3(&c.look_at) && finite3(&c.up),
@@ -99,50 +151,10 @@ fn validate_file(file: &SceneFile, path: &Path) -> Result<(), Error> {
         (1..=4096).contains(&c.lens_samples),
         format!("camera.lens_samples = {}: allowed 1..=4096", c.lens_samples),
     )?;
-    for (i, k) in c.keyframes.iter().enumerate() {
-        check(
-            k.time_s.is_finite() && finite3(&k.eye) && finite3(&k.look_at),
-            format!("camera.keyframes[{i}]: allowed finite numbers"),
-        )?;
-    }
-    for (i, l) in file.light.iter().enumerate() {
-        check(
-            finite3(&l.position)
-                && finite3(&l.direction)
-                && l.intensity_cd.is_finite()
-                && l.intensity_cd >= 0.0,
-            format!(
-                "light[{i}]: position, direction finite and intensity_cd = {} >= 0 allowed",
-                l.intensity_cd
-            ),
-        )?;
-        check(
-            l.colour.iter().all(|x| x.is_finite() && *x >= 0.0),
-            format!("light[{i}].colour: allowed finite values >= 0"),
-        )?;
-        check(
-            (0.1..=90.0).contains(&l.cone_deg),
-            format!("light[{i}].cone_deg = {}: allowed 0.1..=90", l.cone_deg),
-        )?;
-    }
-    check(
-        file.sky.radiance_cd_m2.is_finite() && file.sky.radiance_cd_m2 >= 0.0,
-        format!(
-            "sky.radiance_cd_m2 = {}: allowed finite >= 0",
-            file.sky.radiance_cd_m2
-        ),
-    )?;
-    for (i, m) in file.mesh.iter().enumerate() {
-        check(
-            m.scale.is_finite()
-                && m.scale > 0.0
-                && m.emission_scale.is_finite()
-                && m.emission_scale >= 0.0,
-            format!(
-                "mesh[{i}]: scale = {} > 0 and emission_scale = {} >= 0 allowed",
-                m.scale, m.emission_scale
-            ),
-        )?;
-    }
     Ok(())
+}
+
+/// Whether all three coordinates are finite.
+fn finite3(v: &[f32; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
 }

@@ -113,6 +113,44 @@ pub(super) fn load_obj(
     entry: &MeshEntry,
     read: &FileReader,
 ) -> Result<(), Error> {
+    let (models, materials) = parse_obj(path, read)?;
+    let base = scene.materials.len() as u32;
+    let fallback = append_materials(scene, &materials, entry, path)?;
+    let rotation = Mat3::from_rotation_y(entry.rotate_y_deg.to_radians());
+    let transform = |p: Vec3| rotation * (p * entry.scale) + Vec3::from(entry.translate);
+    if models.iter().all(|m| m.mesh.indices.is_empty()) {
+        return Err(bad(
+            path,
+            0,
+            "no faces: allowed an OBJ with at least one face (f lines)".into(),
+        ));
+    }
+    for model in models {
+        let mesh = &model.mesh;
+        let material = mesh.material_id.map_or(fallback, |id| base + id as u32);
+        let vertex = |k: u32| {
+            let k = k as usize * 3;
+            transform(Vec3::new(
+                mesh.positions[k],
+                mesh.positions[k + 1],
+                mesh.positions[k + 2],
+            ))
+        };
+        for face in mesh.indices.chunks_exact(3) {
+            scene.triangles.push(Triangle {
+                v: [vertex(face[0]), vertex(face[1]), vertex(face[2])],
+                material,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Reads and parses an OBJ and its MTL through tobj, checking both line by line first.
+fn parse_obj(
+    path: &Path,
+    read: &FileReader,
+) -> Result<(Vec<tobj::Model>, Vec<tobj::Material>), Error> {
     let bytes = read(path).map_err(|e| Error::Read {
         path: path.to_path_buf(),
         source: e,
@@ -153,8 +191,18 @@ pub(super) fn load_obj(
         }
         (Err(_), None) => Vec::new(),
     };
-    let base = scene.materials.len() as u32;
-    for m in &materials {
+    Ok((models, materials))
+}
+
+/// Appends an MTL's materials (Kd albedo clamped to 0..=1, Ke emission × the mesh's scale) and one default
+/// grey for faces without a material, which comes last; returns the grey's index.
+fn append_materials(
+    scene: &mut Scene,
+    materials: &[tobj::Material],
+    entry: &MeshEntry,
+    path: &Path,
+) -> Result<u32, Error> {
+    for m in materials {
         let kd = m.diffuse.map_or(Vec3::splat(0.5), Vec3::from);
         let ke = m.emissive.map_or(Vec3::ZERO, Vec3::from);
         if !(ke.is_finite() && ke.min_element() >= 0.0 && kd.is_finite()) {
@@ -178,32 +226,5 @@ pub(super) fn load_obj(
         kd: Vec3::splat(0.5),
         ke: Vec3::ZERO,
     });
-    let rotation = Mat3::from_rotation_y(entry.rotate_y_deg.to_radians());
-    let transform = |p: Vec3| rotation * (p * entry.scale) + Vec3::from(entry.translate);
-    if models.iter().all(|m| m.mesh.indices.is_empty()) {
-        return Err(bad(
-            path,
-            0,
-            "no faces: allowed an OBJ with at least one face (f lines)".into(),
-        ));
-    }
-    for model in models {
-        let mesh = &model.mesh;
-        let material = mesh.material_id.map_or(fallback, |id| base + id as u32);
-        let vertex = |k: u32| {
-            let k = k as usize * 3;
-            transform(Vec3::new(
-                mesh.positions[k],
-                mesh.positions[k + 1],
-                mesh.positions[k + 2],
-            ))
-        };
-        for face in mesh.indices.chunks_exact(3) {
-            scene.triangles.push(Triangle {
-                v: [vertex(face[0]), vertex(face[1]), vertex(face[2])],
-                material,
-            });
-        }
-    }
-    Ok(())
+    Ok(fallback)
 }
