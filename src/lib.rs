@@ -7,6 +7,19 @@
 //! Stages are one [`Stage`] set ordered in [`build_schedule`]. Physics and sources are in each module's
 //! doc comment.
 //!
+//! The folders are the pipeline, and depend one way (bottom up; `tests/layout.rs` fails on an import
+//! cycle or a use against the layers):
+//! - plumbing: [`error`], [`util`] (the frame type, colour, lane-fixed sums, noise), [`config`] (the key
+//!   table and its checks), [`io`] (atomic files, EXR, PNG, reading images);
+//! - [`eye`]: the eye's parts as components, its resources and each model's parameters;
+//! - the stages' models, plain functions with their oracles beside them: [`dynamics`] (pupil, lids, lens,
+//!   vitreous), [`aperture`] (the pupil-plane grid), [`spectral`] (spectra, CIE observer, the chromatic
+//!   PSF), [`psf`] (FFT, chirp-z, naive DFTs), [`camera`] (view, BVH, packets, shading, scenes),
+//!   [`glare`] (resampling, FFT convolution, composite, tone mapping);
+//! - [`systems`]: one ECS system per file, applying those models to the world; [`schedule`]: the eye
+//!   spawned and the systems ordered by [`Stage`];
+//! - [`export`]: runs of many frames and the files they leave; [`app`]: the command line.
+//!
 //! ```
 //! use eyeglare::{Config, Simulation, psf::{Psf, insert_optics}};
 //!
@@ -21,29 +34,44 @@
 //! println!("pupil {:.2} mm, {:.5}°/sample", state.pupil_mm, psf.degrees_per_pixel);
 //! ```
 
-// No unsafe code, but for one module: the AVX-512 and AVX2 builds of the chromatic loops (chromatic::simd),
+// No unsafe code, but for one module: the AVX-512 and AVX2 builds of the chromatic loops (spectral::simd),
 // behind CPU checks, whose gathers are the measured hot path of the spectral stage. The ray packets' and
-// ray generation's builds (packet, render) are plain safe lane loops; the `multiversion` crate's macro
-// compiles them per CPU feature set and makes the checked calls.
+// ray generation's builds (camera::packet, camera::samples, camera::render) are plain safe lane loops; the
+// `multiversion` crate's macro compiles them per CPU feature set and makes the checked calls.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod aperture;
-pub mod app;
-pub mod camera;
-pub mod config;
-pub mod dynamics;
+// The layers, bottom up; a module uses only its own folder and lower layers (tests/layout.rs checks it).
+// Plumbing: no knowledge of the eye.
 pub mod error;
-pub mod export;
-pub mod eye;
-pub mod glare;
+pub mod util;
+
+pub mod config;
 pub mod io;
-pub mod psf;
-pub mod schedule;
+
+// The eye as ECS data.
+pub mod eye;
+
+// The stages' models and algorithms, as plain functions and types.
+pub mod aperture;
+pub mod camera;
+pub mod dynamics;
 pub mod spectral;
+
+pub mod psf;
+
+pub mod glare;
+
+// The systems that apply them to the world, and the schedule that orders them.
 #[path = "../systems/mod.rs"]
 pub mod systems;
-pub mod util;
+
+pub mod schedule;
+
+// Runs of many frames and their files; the command line.
+pub mod export;
+
+pub mod app;
 
 pub use config::Config;
 pub use error::Error;

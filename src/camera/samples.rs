@@ -74,7 +74,7 @@ struct LaneRecords {
     cell_y: [u32; LANES],
 }
 
-/// Casts the primary rays of tile `[x0, y0, tw, th]` of `view` (at most [`TILE`] × [`TILE`] pixels) as
+/// Casts the primary rays of tile `[x0, y0, tw, th]` of `view` (at most [`crate::camera::render::TILE`] × [`crate::camera::render::TILE`] pixels) as
 /// packets: the tile's records — pixel by pixel in row order, each pixel's samples in order — fill
 /// packets of [`LANES`] rays, and `cast(packet, lanes, owners)` gets each, with its first `lanes` lanes
 /// active and `owners[k]` the tile pixel (row-major) of lane k. Each lane's ray is the one

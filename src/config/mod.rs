@@ -2,7 +2,7 @@
 //!
 //! A config file is TOML with one table per part (`[pupil]`, `[lens]`, …). Every key is optional; a missing
 //! key takes its field's default. Unknown keys, wrong types, NaN, infinities and out-of-range
-//! values are refused with a [`ConfigError`] naming the file, the key, the value and what is allowed.
+//! values are refused with a [`crate::error::ConfigError`] naming the file, the key, the value and what is allowed.
 //!
 //! [`KEYS`] is the single table that states each key's allowed values (and its unit and meaning in one
 //! line); it drives both the validation and `eyeglare config`, which prints the complete default file with

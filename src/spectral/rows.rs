@@ -1,5 +1,5 @@
 //! The row loops of the scaled chromatic PSF, written once, generic over how a row gathers its samples:
-//! [`Portable`] here, the AVX2 and AVX-512 gathers in [`crate::spectral::simd`]. Every build does the same
+//! `Portable` here, the AVX2 and AVX-512 gathers in `crate::spectral::simd` (x86-64). Every build does the same
 //! operations in the same order, so all give the same bits (Rust never fuses a multiply and an add on
 //! its own; tested).
 
