@@ -62,6 +62,13 @@ impl FramePaths {
 }
 
 impl FrameFiles {
+    /// The output folder.
+    pub fn out(&self) -> &Path {
+        match self {
+            FrameFiles::Psf { out, .. } | FrameFiles::Glare { out, .. } => out,
+        }
+    }
+
     /// The paths of frame `frame`'s files.
     pub fn of(&self, frame: u64) -> FramePaths {
         match self {

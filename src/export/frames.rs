@@ -63,13 +63,12 @@ fn progress(frames: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// Runs frames 0..end of `sim`, writing frames in range whose [`FrameFiles`] are not all present (when
-/// resuming),
-/// and streams the states of the frames in range into `out/state.csv` (see [`StateLog`]).
+/// Runs frames 0..end of `sim`, writing the frames in range (when resuming, only those whose
+/// [`FrameFiles`] are not all present), and streams the states of the frames in range into `state.csv` in
+/// the files' folder (see [`StateLog`]).
 pub(crate) fn run_frames(
     sim: &mut Simulation,
     frames: u64,
-    out: &Path,
     options: &RunOptions,
     what: &str,
     files: &FrameFiles,
@@ -79,7 +78,7 @@ pub(crate) fn run_frames(
     let (start, end) = options.range.unwrap_or((0, frames));
     let end = end.min(frames);
     let bar = progress(end.saturating_sub(start), options.quiet, what);
-    let mut log = StateLog::create(&out.join("state.csv"), start, end)?;
+    let mut log = StateLog::create(&files.out().join("state.csv"), start, end)?;
     for frame in 0..end {
         let keep = frame < start || (options.resume && files.of(frame).complete());
         prepare(sim, frame)?;

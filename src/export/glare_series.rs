@@ -59,14 +59,14 @@ struct GlareRun {
 /// eye starting adapted to the frame-0 field (written into `config`) with the camera driving the pupil.
 fn scene_simulation(
     config: &mut Config,
-    scene: Box<Scene>,
+    scene: Scene,
 ) -> Result<(Simulation, CameraConfig), Error> {
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let margin = config.glare.max_margin_px as usize;
     let estimate =
         crate::export::memory::estimate_bytes(config, Some((w, h, margin)), scene.triangles.len());
     crate::export::memory::check_fits(estimate, "render")?;
-    let renderer = Renderer::new(*scene);
+    let renderer = Renderer::new(scene);
     let camera = renderer.scene().camera.clone();
     if camera.eye_mode {
         // Start adapted to the scene's frame-0 field.
@@ -97,7 +97,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
     let mut sim;
     let (width, height, vfov, with_margin, inputs, peak) = match source {
         FrameSource::Scene(scene) => {
-            let (s, camera) = scene_simulation(&mut config, scene)?;
+            let (s, camera) = scene_simulation(&mut config, *scene)?;
             sim = s;
             (
                 camera.width as usize,
@@ -208,7 +208,7 @@ impl FrameWriter<'_> {
             &self.config.tonemap,
             state.adaptation_cd_m2,
         );
-        if self.contact_sheet && frame % 6 == 0 {
+        if self.contact_sheet && frame.is_multiple_of(6) {
             self.thumbnails.push((
                 frame,
                 thumbnail(&ldr, frame_image.width, frame_image.height, 4),
@@ -309,7 +309,6 @@ pub fn glare_series(
     let log = run_frames(
         &mut run.sim,
         frames,
-        out,
         options,
         "frames",
         &files,

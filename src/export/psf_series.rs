@@ -59,7 +59,6 @@ pub fn psf_series(
     let log = run_frames(
         &mut sim,
         frames,
-        out,
         options,
         "psf",
         &files,

@@ -144,3 +144,24 @@ fn fixed_diameter_has_no_hippus_and_ignores_luminance() {
         assert_eq!(world.get::<Pupil>(pupil).unwrap().diameter_mm, 4.0);
     }
 }
+
+#[test]
+fn a_second_pupil_makes_the_one_pupil_systems_skip_instead_of_taking_the_first() {
+    // One eye: the state records its pupil. A second pupil entity: the systems that read "the one
+    // pupil" (record_state, the aperture, the camera) skip rather than use whichever comes first.
+    let config = Config::default();
+    let mut one = eyeglare::schedule::Simulation::new(&config);
+    let recorded = one.step().pupil_mm;
+    assert!((1.5..=9.0).contains(&recorded), "{recorded}");
+    let mut two = eyeglare::schedule::Simulation::new(&config);
+    let mut other = config.clone();
+    other.pupil.diameter_mm = Some(8.5);
+    two.world.spawn(pupil_bundle(&other));
+    let state = two.step().clone();
+    assert_ne!(state.pupil_mm, 8.5, "took the second pupil");
+    assert_eq!(
+        state.pupil_mm,
+        eyeglare::eye::resources::FrameState::default().pupil_mm,
+        "record_state ran with two pupils"
+    );
+}
