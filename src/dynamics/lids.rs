@@ -77,19 +77,18 @@ pub fn action_closure(action: LidAction, t_s: f64, lids: &LidsConfig) -> Option<
     }
 }
 
-/// Advances the lid schedule to time `t_s` (a frame of `step_s` seconds, with the field luminance going from
+/// Advances the lid schedule to time `t` in s (a frame of `step_s` seconds, with the field luminance going from
 /// `previous_cd_m2` to `field_cd_m2`): flinches on a jump, ends a finished action, starts due events (drawn
-/// from `rng`, the lid stream). Returns both lids' closure at `t_s`, 0 (open) to 1 (shut).
+/// from `rng`, the lid stream). Returns both lids' closure at `t`, 0 (open) to 1 (shut).
 pub fn advance(
     schedule: &mut LidSchedule,
     rng: &mut impl rand::Rng,
     cfg: &LidsConfig,
-    t_s: f64,
+    t: f64,
     step_s: f64,
     field_cd_m2: f64,
     previous_cd_m2: f64,
 ) -> f64 {
-    let t = t_s;
     // Flinch on a jump up in field luminance (interrupts anything but a blink or a flinch).
     let jump = (field_cd_m2 / previous_cd_m2).log10();
     let busy = matches!(
