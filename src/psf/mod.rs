@@ -13,6 +13,7 @@
 
 pub mod czt;
 pub mod fft2;
+pub mod gsf;
 
 use bevy_ecs::prelude::*;
 use glam::DMat3;
