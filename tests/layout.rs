@@ -263,11 +263,12 @@ impl Crate {
 
     /// `path` (as written in module `from`) as segments from the crate root.
     fn absolute(&self, from: &[String], path: &str) -> Option<Vec<String>> {
-        let segs: Vec<String> = path.split("::").map(str::to_string).collect();
-        let mut base: Vec<String> = match segs[0].as_str() {
-            "crate" => Vec::new(),
-            "super" => from[..from.len().saturating_sub(1)].to_vec(),
-            "self" => from.to_vec(),
+        let segs: Vec<&str> = path.split("::").collect();
+        let (mut base, mut rest) = match segs[0] {
+            "crate" => (Vec::new(), &segs[1..]),
+            "self" => (from.to_vec(), &segs[1..]),
+            // Each leading `super` pops one level below.
+            "super" => (from.to_vec(), &segs[..]),
             child => {
                 // A path relative to the module: only its child modules count.
                 let mut p = from.to_vec();
@@ -275,66 +276,62 @@ impl Crate {
                 if !self.by_path.contains_key(&p) {
                     return None;
                 }
-                from.to_vec()
+                (from.to_vec(), &segs[..])
             }
         };
-        let mut rest = &segs[1..];
-        if !matches!(segs[0].as_str(), "crate" | "super" | "self") {
-            rest = &segs[..];
-        }
-        while rest.first().is_some_and(|s| s == "super") {
+        while rest.first() == Some(&"super") {
             base.pop();
             rest = &rest[1..];
         }
-        base.extend(rest.iter().cloned());
+        base.extend(rest.iter().map(|s| s.to_string()));
         Some(base)
     }
 
-    /// The module whose file defines the item at `path`, following `pub use` re-exports.
+    /// The longest prefix of `path` that is a module, and what follows it.
+    fn longest_module<'p>(&self, path: &'p [String]) -> Option<(usize, &'p [String])> {
+        (0..=path.len())
+            .rev()
+            .find_map(|k| self.by_path.get(&path[..k]).map(|&m| (m, &path[k..])))
+    }
+
+    /// The module whose file defines the item at `path`, following `pub use` re-exports; where none
+    /// defines or re-exports it, the longest module prefix of the path.
     fn defining(&self, path: &[String], depth: usize) -> Option<usize> {
-        let mut k = path.len();
-        while k > 0 && !self.by_path.contains_key(&path[..k]) {
-            k -= 1;
-        }
-        let module = *self.by_path.get(&path[..k])?;
-        let Some(name) = path.get(k) else {
+        self.find(path, depth)
+            .or_else(|| self.longest_module(path).map(|(m, _)| m))
+    }
+
+    /// The module that defines (or is) the item at `path`, or `None` where no module on the way defines
+    /// or re-exports it.
+    fn find(&self, path: &[String], depth: usize) -> Option<usize> {
+        let (module, rest) = self.longest_module(path)?;
+        let m = &self.modules[module];
+        let Some(name) = rest.first() else {
             return Some(module);
         };
-        if depth > 8 {
+        if defines(&m.code, name) {
             return Some(module);
         }
-        let m = &self.modules[module];
-        for (public, target) in uses(&m.code) {
-            if !public {
-                continue;
-            }
-            let Some(abs) = self.absolute(&m.path, &target) else {
+        if depth > 8 {
+            return None;
+        }
+        for (_, target) in uses(&m.code).into_iter().filter(|(public, _)| *public) {
+            let Some(mut abs) = self.absolute(&m.path, &target) else {
                 continue;
             };
-            let last = abs.last().map(String::as_str);
-            if last == Some(name.as_str()) {
-                return self.defining(&abs, depth + 1).or(Some(module));
-            }
-            if last == Some("*") {
-                let mut inner = abs[..abs.len() - 1].to_vec();
-                inner.push(name.clone());
-                if let Some(found) = self.defining(&inner, depth + 1)
-                    && found
-                        != *self
-                            .by_path
-                            .get(&abs[..abs.len() - 1])
-                            .unwrap_or(&usize::MAX)
-                {
-                    return Some(found);
+            match abs.last().map(String::as_str) {
+                Some(last) if last == name.as_str() => return self.defining(&abs, depth + 1),
+                Some("*") => {
+                    abs.pop();
+                    abs.push(name.clone());
+                    if let Some(found) = self.find(&abs, depth + 1) {
+                        return Some(found);
+                    }
                 }
-                if let Some(&glob) = self.by_path.get(&abs[..abs.len() - 1])
-                    && defines(&self.modules[glob].code, name)
-                {
-                    return Some(glob);
-                }
+                _ => {}
             }
         }
-        Some(module)
+        None
     }
 
     /// File-level edges: module → modules whose items it uses.
