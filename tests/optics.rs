@@ -11,7 +11,7 @@ use eyeglare::config::{Chromatic, SpectrumKind};
 use eyeglare::psf::czt::{ScaledDft, naive_scaled_dft2};
 use eyeglare::psf::fft2::{Fft2, naive_dft2};
 use eyeglare::psf::{Optics, Psf, PsfPlans};
-use eyeglare::spectral::chromatic::rescale_naive;
+use eyeglare::spectral::naive::rescale_naive;
 use eyeglare::spectral::spectrum::{Spectrum, spectral_samples, wavelengths_nm};
 use rustfft::num_complex::Complex32;
 

@@ -299,9 +299,8 @@ pub fn glare_series(
         psf: !glare.no_glare,
         glare_only: run.config.glare.write_glare_only,
     };
-    let config = run.config.clone();
     let mut writer = FrameWriter {
-        config: &config,
+        config: &run.config,
         contact_sheet: glare.contact_sheet,
         thumbnails: Vec::new(),
     };
@@ -317,7 +316,7 @@ pub fn glare_series(
     )?;
     let record = RunRecord {
         glare: Some(glare_record(&run, glare)),
-        ..RunRecord::new("render", &config, frames)
+        ..RunRecord::new("render", &run.config, frames)
     };
     let (mut paths, rows) = write_run_files(out, &record, log)?;
     if glare.contact_sheet && !writer.thumbnails.is_empty() {

@@ -16,9 +16,10 @@
 //! point samples). The sum of its samples is the separable quadratic form Σᵢⱼ F₀[i, j] A(i) A(j), with
 //! A(j) the total bilinear weight each source index receives; the footprint energy is a box sum of F₀.
 //! Then every wavelength's PSF carries exactly its share of energy, and white light stays white up to the
-//! light that leaves the window. The index tables are made once. [`rescale_naive`] is the slow oracle (one
-//! bilinear sample per pixel and wavelength, gains from a direct sum); [`sampled_energy`] and
-//! [`footprint_energy`] are the one-at-a-time oracles of the per-frame sums.
+//! light that leaves the window. The index tables are made once. [`crate::spectral::naive::rescale_naive`]
+//! is the slow oracle (one bilinear sample per pixel and wavelength, gains from a direct sum);
+//! [`crate::spectral::maps::sampled_energy`] and [`crate::spectral::maps::footprint_energy`] are the
+//! one-at-a-time oracles of the per-frame sums.
 //!
 //! Normalisation: with the gains, wavelength i adds exactly wᵢ,Y·(footprint energy) of luminance, so the
 //! weights are divided by the total before any pixel is written: the colour PSF's luminance sums to 1
@@ -32,12 +33,9 @@ use crate::spectral::maps::{AxisMap, Footprints, energy_gain};
 use crate::spectral::rows::BLEND_PAD;
 use crate::spectral::spectrum::SpectralSample;
 
-pub use crate::spectral::maps::{footprint_energy, sampled_energy};
-pub use crate::spectral::naive::rescale_naive;
-
 /// Every wavelength's sampled energy Σᵢⱼ F₀[i, j] A(i) A(j): rows in parallel (each row of `mono` read
 /// once for all wavelengths, its terms into `terms`, N × maps), then per wavelength the terms added in
-/// row order, so the bits do not depend on the thread count and equal [`sampled_energy`]'s; `backend` runs
+/// row order, so the bits do not depend on the thread count and equal [`crate::spectral::maps::sampled_energy`]'s; `backend` runs
 /// the rows.
 pub fn sampled_energies(
     backend: RowBackend,
