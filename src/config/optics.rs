@@ -88,6 +88,11 @@ pub struct OpticsConfig {
     pub blackbody_k: f64,
     /// Spectrum CSV (wavelength_nm, value) for spectrum = "csv". Default unset.
     pub spectrum_file: Option<String>,
+    /// Add the scatter beyond the grid's window (the wide part: small structures' own diffraction and
+    /// the CIE 180 glare spread function). Default true.
+    pub wide_scatter: bool,
+    /// Half-width of the wide-part PSF that `psf` writes (psf_wide_NNNN.exr), degrees. Default 60.
+    pub wide_field_deg: f64,
 }
 
 impl Default for OpticsConfig {
@@ -101,8 +106,21 @@ impl Default for OpticsConfig {
             spectrum: SpectrumKind::EqualEnergy,
             blackbody_k: 6500.0,
             spectrum_file: None,
+            wide_scatter: true,
+            wide_field_deg: 60.0,
         }
     }
+}
+
+/// How bright a frame with glare is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Brightness {
+    /// Scaled by the light that gets through the aperture relative to the adapted open eye's: lids,
+    /// squints, blinks and the pupil change the image's brightness.
+    Retinal,
+    /// The kernel redistributes light only: the image's brightness never changes (a closed eye is black).
+    Normalised,
 }
 
 /// Glare composition: the PSF convolved with the HDR frame.
@@ -118,6 +136,9 @@ pub struct GlareConfig {
     pub max_margin_px: u32,
     /// Also write the glare alone (frame with glare minus frame without), glare_NNNN.exr. Default false.
     pub write_glare_only: bool,
+    /// "retinal" (the frame scales with the transmitted light relative to the adapted open eye) or
+    /// "normalised" (the kernel only redistributes). Default "retinal".
+    pub brightness: Brightness,
 }
 
 impl Default for GlareConfig {
@@ -127,6 +148,7 @@ impl Default for GlareConfig {
             threshold_cd_m2: 0.0,
             max_margin_px: 256,
             write_glare_only: false,
+            brightness: Brightness::Retinal,
         }
     }
 }

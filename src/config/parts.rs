@@ -33,6 +33,12 @@ pub struct EyeConfig {
     pub pupil_retina_mm: f64,
     /// Static refractive error in diopters, added to the lens's accommodation fluctuation. Default 0.
     pub refractive_error_d: f64,
+    /// Age of the eye in years, for the CIE 180:2010 glare spread function that the wide-angle scatter
+    /// is filled up to. Default 25.
+    pub age_years: f64,
+    /// Iris pigmentation p of the CIE 180:2010 glare spread function: 0 very dark, 0.5 brown, 1
+    /// blue-green, 1.2 very light blue. Default 0.5.
+    pub pigmentation: f64,
 }
 
 impl Default for EyeConfig {
@@ -40,6 +46,8 @@ impl Default for EyeConfig {
         Self {
             pupil_retina_mm: 22.0,
             refractive_error_d: 0.0,
+            age_years: 25.0,
+            pigmentation: 0.5,
         }
     }
 }
@@ -64,6 +72,9 @@ pub struct AdaptationConfig {
     pub constrict_time_s: f64,
     /// Time constant of adaptation to a darker field (pupil dilates) in s. Default 3.
     pub dilate_time_s: f64,
+    /// Latency of the pupil light reflex in s: the pupil reacts to the field luminance of this long ago.
+    /// Default 0.25 (the 0.2–0.3 s most studies agree on, reviewed by Feinberg & Podolak 1965).
+    pub latency_s: f64,
     /// Luminance steps over time, in time order. Default none.
     pub steps: Vec<LuminanceStep>,
 }
@@ -74,6 +85,7 @@ impl Default for AdaptationConfig {
             luminance_cd_m2: 1.0,
             constrict_time_s: 0.3,
             dilate_time_s: 3.0,
+            latency_s: 0.25,
             steps: Vec::new(),
         }
     }
@@ -106,6 +118,9 @@ pub struct PupilConfig {
     /// Default 2.9, calibrated so a 6.66 mm pupil decorrelates (1/e) in ≈ 0.73 s with 90 % of its power
     /// below 0.63 Hz (the authors' demo: 0.74 s, 0.63 Hz).
     pub hippus_speed_mm_per_s: f64,
+    /// Fastest constriction of the mean diameter in mm/s. Default 5.5 (the primary contraction of a
+    /// young eye to a flash, 5.48 mm/s, Gradle & Eisendraht 1923).
+    pub max_constriction_mm_s: f64,
 }
 
 impl Default for PupilConfig {
@@ -116,6 +131,7 @@ impl Default for PupilConfig {
             hippus: true,
             hippus_amplitude_mm: 0.162,
             hippus_speed_mm_per_s: 2.9,
+            max_constriction_mm_s: 5.5,
         }
     }
 }

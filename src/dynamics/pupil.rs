@@ -11,6 +11,13 @@
 //!   3-octave sparse convolution noise and A = `hippus_amplitude_mm`. The paper writes n(t/p); this crate
 //!   integrates the argument, dx/dt = s/p (s = `hippus_speed_mm_per_s`), which equals s·t/p for a constant
 //!   p but does not jump when p changes during adaptation (s·t/p would race through the noise at large t).
+//! - Latency: the reflex acts on the field luminance of `latency_s` ago (a pure delay before the lag). Most
+//!   studies put the light reflex's latency at 0.2–0.3 s (the review of Feinberg & Podolak 1965, "Latency
+//!   of pupillary reflex to light stimulation and its relationship to aging"); the default is 0.25 s. The
+//!   same delay is used for dilation.
+//! - Bounded constriction: the mean diameter shrinks at most `max_constriction_mm_s` per second. A young
+//!   eye's primary contraction to a flash runs at 5.48 mm/s (Gradle & Eisendraht 1923, filmed at constant
+//!   speed), the default bound 5.5 mm/s.
 //! - The diameter is clamped to 1.5..=9 mm.
 
 use crate::config::PupilModel;
@@ -55,8 +62,21 @@ pub fn step(pupil: &mut Pupil, params: &PupilParams, field_cd_m2: f64, step_s: f
         pupil.mean_diameter_mm = fixed;
         return;
     }
+    // Latency: the reflex sees the field of one latency ago. Each step's field enters the delay line at
+    // the end of the step and leaves it once it is `latency_s` old.
+    pupil.elapsed_s += step_s;
+    pupil
+        .pending
+        .push_back((pupil.elapsed_s, field_cd_m2.log10()));
+    while let Some(&(seen_s, log10)) = pupil.pending.front() {
+        if seen_s > pupil.elapsed_s - params.latency_s + 1e-9 {
+            break;
+        }
+        pupil.reflex_log10_cd_m2 = log10;
+        pupil.pending.pop_front();
+    }
     // Adaptation: first-order lag in log luminance, exact over the frame.
-    let target = field_cd_m2.log10();
+    let target = pupil.reflex_log10_cd_m2;
     let tau = if target > pupil.adapted_log10_cd_m2 {
         params.constrict_time_s
     } else {
@@ -64,8 +84,9 @@ pub fn step(pupil: &mut Pupil, params: &PupilParams, field_cd_m2: f64, step_s: f
     };
     let keep = (-step_s / tau).exp();
     pupil.adapted_log10_cd_m2 = target + (pupil.adapted_log10_cd_m2 - target) * keep;
-    // Mean diameter from the adapted luminance (Eq. 2).
-    let p = mean_diameter_mm(params.pupil.model, 10f64.powf(pupil.adapted_log10_cd_m2));
+    // Mean diameter from the adapted luminance (Eq. 2), constricting no faster than the bound.
+    let p = mean_diameter_mm(params.pupil.model, 10f64.powf(pupil.adapted_log10_cd_m2))
+        .max(pupil.mean_diameter_mm - params.pupil.max_constriction_mm_s * step_s);
     pupil.mean_diameter_mm = p;
     // Hippus (Eq. 1): the noise argument advances at speed / p cells per second.
     pupil.hippus_phase += params.pupil.hippus_speed_mm_per_s * step_s / p;

@@ -20,6 +20,12 @@ pub struct Pupil {
     pub adapted_log10_cd_m2: f64,
     /// Argument of the hippus noise in noise cells (advances at speed/p per second).
     pub hippus_phase: f64,
+    /// Time the pupil has been stepped, s.
+    pub elapsed_s: f64,
+    /// log₁₀ of the field luminance the reflex acts on now: the field of one latency ago, log₁₀(cd/m²).
+    pub reflex_log10_cd_m2: f64,
+    /// The fields seen within the last latency, oldest first: (elapsed time in s, log₁₀ cd/m²).
+    pub pending: std::collections::VecDeque<(f64, f64)>,
 }
 
 /// Which lid.

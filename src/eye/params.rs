@@ -16,6 +16,8 @@ pub struct PupilParams {
     pub constrict_time_s: f64,
     /// Adaptation time constant towards a darker field, s.
     pub dilate_time_s: f64,
+    /// Latency of the light reflex, s.
+    pub latency_s: f64,
     /// The 3-octave hippus noise.
     pub noise: SparseNoise,
 }

@@ -44,6 +44,8 @@ fn adaptation_after(config: &Config, from: f64, to: f64, seconds: f64) -> f64 {
     let mut schedule = schedule_with(step_pupil);
     schedule.run(&mut world); // frame 0
     world.resource_mut::<AdaptationInput>().luminance_cd_m2 = to;
+    // The reflex starts one latency after the step.
+    let seconds = seconds + config.adaptation.latency_s;
     for _ in 0..(seconds * fps).round() as usize {
         schedule.run(&mut world);
     }
@@ -75,6 +77,54 @@ fn damped_adaptation_reaches_95_percent_within_three_time_constants() {
         dil_fast < 0.5,
         "dilation after 3 constriction time constants: {dil_fast:.4}"
     );
+}
+
+#[test]
+fn the_reflex_waits_one_latency_then_constricts_no_faster_than_its_bound() {
+    // A dark-adapted eye (0.001 cd/m², 6.9 mm) meets a 10⁵ cd/m² field at t = 0 (after frame 0), with a
+    // near-instant adaptation lag, so that only the latency and the speed bound shape the response.
+    let mut config = Config::default();
+    config.pupil.hippus = false;
+    config.adaptation.constrict_time_s = 0.01;
+    let (latency, bound) = (config.adaptation.latency_s, config.pupil.max_constriction_mm_s);
+    assert_eq!((latency, bound), (0.25, 5.5));
+    let fps = 200.0;
+    let mut world = bare_world(fps, 1, 0.001);
+    let pupil = spawn_pupil(&mut world, &config, 1);
+    let mut schedule = schedule_with(step_pupil);
+    schedule.run(&mut world);
+    let start = world.get::<Pupil>(pupil).unwrap().mean_diameter_mm;
+    world.resource_mut::<AdaptationInput>().luminance_cd_m2 = 1e5;
+    let mut diameters = vec![start];
+    for _ in 0..300 {
+        schedule.run(&mut world);
+        diameters.push(world.get::<Pupil>(pupil).unwrap().mean_diameter_mm);
+    }
+    // Frame k is at k/fps s after the step. Nothing moves before the latency has passed.
+    let first_move = diameters.iter().position(|&d| d < start).unwrap();
+    let t_move = first_move as f64 / fps;
+    assert!(
+        (t_move - latency).abs() <= 1.0 / fps + 1e-9,
+        "the pupil first moved {t_move} s after the step; latency {latency} s"
+    );
+    // Then at most `bound` mm/s, and at the bound while far from the target.
+    let steps: Vec<f64> = diameters.windows(2).map(|w| (w[0] - w[1]) * fps).collect();
+    let fastest = steps.iter().cloned().fold(0.0, f64::max);
+    assert!(fastest <= bound + 1e-9, "constricted at {fastest} mm/s");
+    assert!(fastest > 0.99 * bound, "never reached the bound: {fastest} mm/s");
+    // And it ends at the bright field's diameter.
+    let end = *diameters.last().unwrap();
+    let target = mean_diameter_mm(config.pupil.model, 1e5);
+    assert!((end - target).abs() < 1e-6, "{end} mm against {target} mm");
+    // Without latency the first frame already moves.
+    config.adaptation.latency_s = 0.0;
+    let mut world = bare_world(fps, 1, 0.001);
+    let pupil = spawn_pupil(&mut world, &config, 1);
+    let mut schedule = schedule_with(step_pupil);
+    schedule.run(&mut world);
+    world.resource_mut::<AdaptationInput>().luminance_cd_m2 = 1e5;
+    schedule.run(&mut world);
+    assert!(world.get::<Pupil>(pupil).unwrap().mean_diameter_mm < start);
 }
 
 /// Hippus statistics of a pupil adapted to give mean diameter `mean_mm`, over `seconds` at 50 fps.
