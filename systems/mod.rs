@@ -35,6 +35,9 @@ pub mod compute_psf;
 
 pub mod integrate_spectrum;
 
+// the wide part: the CIE fill once (frame 0, also when skipped), then every frame's structures.
+pub mod sum_wide_scatter;
+
 // Stage::Camera: the frame ray cast, then (eye mode) the field probe that drives the pupil.
 pub mod cast_rays;
 
@@ -54,6 +57,7 @@ pub use draw_static_parts::draw_static_parts;
 pub use drift_vitreous::drift_vitreous;
 pub use follow_luminance::follow_luminance;
 pub use integrate_spectrum::integrate_spectrum;
+pub use sum_wide_scatter::{make_wide_fill, sum_wide_scatter};
 pub use move_eyelids::move_eyelids;
 pub use move_lens_particles::move_lens_particles;
 pub use probe_field::probe_field;

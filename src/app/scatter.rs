@@ -95,3 +95,95 @@ pub fn scatter_budget(base: &Config) -> Result<(Vec<BudgetRow>, f64), Error> {
     }
     Ok((rows, core_px))
 }
+
+/// The default eye's composite PSF against the CIE 180 function: the luminance profile averaged over
+/// frames, on the wide model's axis.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    /// The radial axis, degrees.
+    pub axis: crate::psf::wide::LogAxis,
+    /// The composite's mean azimuthal luminance profile, sr⁻¹.
+    pub profile: Vec<f64>,
+    /// The normalised CIE 180 GSF on the axis, sr⁻¹.
+    pub cie: Vec<f64>,
+    /// The wide model (for its integrals).
+    pub model: crate::psf::wide::WideModel,
+    /// Frames averaged.
+    pub frames: usize,
+}
+
+impl Calibration {
+    /// The composite's energy fraction beyond `theta_deg`.
+    pub fn energy_beyond(&self, theta_deg: f64) -> f64 {
+        self.beyond(&self.profile, theta_deg)
+    }
+
+    /// The CIE function's energy fraction beyond `theta_deg` on the same axis.
+    pub fn cie_beyond(&self, theta_deg: f64) -> f64 {
+        self.beyond(&self.cie, theta_deg)
+    }
+
+    fn beyond(&self, f: &[f64], theta_deg: f64) -> f64 {
+        let masked: Vec<f64> = f
+            .iter()
+            .enumerate()
+            .map(|(j, &v)| if self.axis.value(j) >= theta_deg { v } else { 0.0 })
+            .collect();
+        self.model.integrate(&masked)
+    }
+
+    /// The composite's density at `theta_deg`, sr⁻¹ (interpolated).
+    pub fn at(&self, theta_deg: f64) -> f64 {
+        self.axis.interpolate(&self.profile, theta_deg)
+    }
+}
+
+/// Runs `config` for `seconds` and averages the composite PSF's azimuthal luminance profile.
+pub fn calibrate(config: &Config, seconds: f64) -> Result<Calibration, Error> {
+    let mut config = config.clone();
+    config.optics.wide_scatter = true;
+    let mut sim = Simulation::new(&config);
+    insert_optics(&mut sim.world, &config, false)?;
+    let frames = (seconds * config.run.fps).round().max(1.0) as usize;
+    let mut sum: Option<Vec<f64>> = None;
+    for _ in 0..frames {
+        sim.step();
+        let psf = sim.world.resource::<Psf>();
+        let wide = sim.world.resource::<crate::psf::WidePsf>();
+        let model = wide.model.as_ref().expect("wide scatter is on");
+        let m = sim.world.resource::<crate::psf::Optics>().xyz_to_rgb.inverse();
+        let (wr, wg, wb) = (m.x_axis.y as f32, m.y_axis.y as f32, m.z_axis.y as f32);
+        let luminance: Vec<f32> = (0..psf.n * psf.n)
+            .map(|i| wr * psf.rgb[0][i] + wg * psf.rgb[1][i] + wb * psf.rgb[2][i])
+            .collect();
+        let profile = crate::psf::wide::composite_profile(
+            model,
+            &wide.frame,
+            3,
+            &luminance,
+            psf.n,
+            psf.degrees_per_pixel,
+        );
+        match &mut sum {
+            Some(s) => s.iter_mut().zip(&profile).for_each(|(a, b)| *a += b),
+            None => sum = Some(profile),
+        }
+    }
+    let wide = sim.world.resource::<crate::psf::WidePsf>();
+    let model = wide.model.clone().expect("wide scatter is on");
+    let profile: Vec<f64> = sum
+        .unwrap_or_default()
+        .iter()
+        .map(|v| v / frames as f64)
+        .collect();
+    let cie = (0..model.axis.n)
+        .map(|j| model.gsf.density_sr(model.axis.value(j)))
+        .collect();
+    Ok(Calibration {
+        axis: model.axis.clone(),
+        profile,
+        cie,
+        model,
+        frames,
+    })
+}

@@ -80,6 +80,8 @@ pub const KEYS: &[KeySpec] = &[
     k("lens.fibre_width_mm",            Range(0.001, 1.0),                     "fibre width, mm"),
     k("lens.fibre_opacity",             Range(0.0, 1.0),                       "fibre opacity at its centre line"),
     k("lens.fibre_inner_mm",            Range(0.0, 10.0),                      "radius where fibres start, mm"),
+    k("lens.halo_pitch_mm",             Range(0.001, 0.1),                     "pitch of the fibre grating of the lenticular halo (ring at λ/pitch), mm"),
+    k("lens.halo_efficiency",           Range(0.0, 0.5),                       "share of the light through the fibred zone diffracted into the halo"),
     k("lens.particles",                 Range(0.0, 1e6),                       "lens particles riding the spring grid (ciliary corona)"),
     k("lens.particle_radius_mm",        Range(0.0005, 1.0),                    "mean lens-particle radius, mm"),
     k("lens.particle_transmittance",    Range(0.0, 1.0),                       "lens-particle transmittance"),

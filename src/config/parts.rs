@@ -150,6 +150,13 @@ pub struct LensConfig {
     pub fibre_opacity: f64,
     /// Radius where fibres start, in mm. Default 0.6.
     pub fibre_inner_mm: f64,
+    /// Pitch of the fine fibre grating behind the lenticular halo (the fibres' width seen along the axis)
+    /// in mm: the ring sits at sin θ = λ/pitch. Default 0.0093 (*choose*: puts 650 nm at 4°, the radius
+    /// of the halo's red ring that Simpson 1953 measured).
+    pub halo_pitch_mm: f64,
+    /// First-order diffraction efficiency of that grating: the share of the light through the fibred
+    /// zone that goes into the halo. Default 0.004 (*choose*).
+    pub halo_efficiency: f64,
     /// Lens particles riding the grid (the ciliary corona). Default 750.
     pub particles: u32,
     /// Mean lens-particle radius in mm. Default 0.009.
@@ -187,6 +194,8 @@ impl Default for LensConfig {
             fibre_width_mm: 0.012,
             fibre_opacity: 0.14,
             fibre_inner_mm: 0.6,
+            halo_pitch_mm: 0.0093,
+            halo_efficiency: 0.004,
             particles: 750,
             particle_radius_mm: 0.009,
             particle_transmittance: 0.2,

@@ -14,6 +14,7 @@
 pub mod czt;
 pub mod fft2;
 pub mod gsf;
+pub mod wide;
 
 use bevy_ecs::prelude::*;
 use glam::DMat3;
@@ -24,6 +25,8 @@ use crate::config::{Chromatic, Config, ImageMode};
 use crate::error::Error;
 use crate::psf::czt::ScaledDft;
 use crate::psf::fft2::Fft2;
+use crate::psf::gsf::Gsf;
+use crate::psf::wide::{Halo, Scatterer, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
 use crate::spectral::spectrum::{
     SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,
@@ -159,6 +162,57 @@ impl PsfPlans {
     }
 }
 
+/// The wide part of this frame's PSF (a resource; see [`wide`]).
+#[derive(Resource, Clone, Debug, Default)]
+pub struct WidePsf {
+    /// The model (None when `optics.wide_scatter` is off: the PSF is the near field alone).
+    pub model: Option<WideModel>,
+    /// The CIE fill on the model's axis, made on the first frame.
+    pub fill: Option<Vec<f64>>,
+    /// This frame's wide part.
+    pub frame: WideFrame,
+    /// This frame's scatterers (a work list).
+    pub scatterers: Vec<Scatterer>,
+}
+
+impl WidePsf {
+    /// The wide part for `config` with the spectral samples of `optics`.
+    pub fn from_config(config: &Config, optics: &Optics) -> Self {
+        let model = config.optics.wide_scatter.then(|| {
+            WideModel::new(
+                config.aperture.grid as usize,
+                config.aperture.width_mm,
+                optics.reference_nm,
+                &optics.samples,
+                optics.xyz_to_rgb,
+                Halo {
+                    pitch_mm: config.lens.halo_pitch_mm,
+                    efficiency: if config.lens.enabled {
+                        config.lens.halo_efficiency
+                    } else {
+                        0.0
+                    },
+                    inner_mm: config.lens.fibre_inner_mm,
+                },
+                Gsf::new(config.eye.age_years, config.eye.pigmentation),
+            )
+        });
+        Self {
+            model,
+            ..Default::default()
+        }
+    }
+
+    /// The near field's weight in channel c (0 R, 1 G, 2 B, 3 Y): 1 without a wide part.
+    pub fn near_weight(&self, c: usize) -> f64 {
+        if self.model.is_some() {
+            self.frame.near_weight(c)
+        } else {
+            1.0
+        }
+    }
+}
+
 /// Inserts the optics resources (grid, PSF, settings, plans) for `config` into `world`.
 pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Result<(), Error> {
     let mut optics = Optics::from_config(config)?;
@@ -167,6 +221,7 @@ pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Res
     world.insert_resource(ApertureGrid::new(n, config.aperture.width_mm));
     world.insert_resource(Psf::new(n, config.aperture.width_mm, optics.reference_nm));
     world.insert_resource(PsfPlans::new(n, &optics));
+    world.insert_resource(WidePsf::from_config(config, &optics));
     world.insert_resource(optics);
     world.insert_resource(crate::eye::resources::Warnings::default());
     Ok(())

@@ -85,7 +85,7 @@ pub fn build_schedule() -> Schedule {
             .run_if(resource_exists::<crate::psf::Optics>),
     );
     schedule.add_systems(
-        (compute_psf, integrate_spectrum)
+        (compute_psf, integrate_spectrum, make_wide_fill, sum_wide_scatter)
             .chain()
             .in_set(Stage::Psf)
             .run_if(resource_exists::<crate::psf::Optics>),
@@ -112,6 +112,11 @@ pub fn build_skip_schedule() -> Schedule {
     let mut schedule = Schedule::new(Skip);
     configure_stages(&mut schedule);
     add_dynamics(&mut schedule);
+    schedule.add_systems(
+        make_wide_fill
+            .in_set(Stage::Psf)
+            .run_if(resource_exists::<crate::psf::WidePsf>),
+    );
     schedule.add_systems(
         probe_field
             .in_set(Stage::Camera)

@@ -1,0 +1,583 @@
+//! The wide part of the eye's PSF: the light scattered beyond the pupil-plane grid's angular window.
+//!
+//! A grid of N samples over L mm reaches ±N λ/(2L) radians (±0.84° for 512 over 10 mm at 575 nm), while
+//! a real eye scatters light out to 100° (CIE 180:2010). The composite PSF of a frame is, per colour
+//! channel c and as a density over solid angle (sr⁻¹, a fraction of the channel's light per sr),
+//!
+//!   K_c(θ) = w_c · τ(θ) N_c(θ) / Σ τ N_c  +  W_c(θ),    W_c = (1 − τ(θ)) D_c(θ) + F(θ),
+//!
+//! with N_c the grid's diffraction PSF (the near field), τ a cos² taper from 1 at θ_a to 0 at θ_b inside
+//! the window of the shortest wavelength (so the near field has no square support edge), D_c the
+//! structures' own far fields, F the fill up to the CIE function, and w_c = 1 − ∫ W_c dΩ so that K_c
+//! carries the channel's light exactly once.
+//!
+//! **(a) Small structures keep their diffraction (D).** Beyond the window the interference between
+//! scatterers is speckle that averages out over angle and time, so their far fields add incoherently. A
+//! disc of radius a and amplitude transmittance t in a pupil of transmitted area A_T diffracts the
+//! fraction ε = (1 − t)² π a² / A_T of the light (Parseval: the disc's field is −(1 − t) over its area)
+//! into the Airy pattern of its own radius (Born & Wolf, *Principles of Optics*, §8.5.2):
+//!
+//!   dε/dΩ = ε · (π a²/λ²) · [2 J₁(x)/x]²,   x = k a sin θ,   ∫ dΩ = ε (the 2-D Parseval of the disc),
+//!
+//! whose first zero is at sin θ = 0.61 λ/a: a 9 µm lens particle spreads its light over ±2.2°, a 2 µm one
+//! over ±10°. This is how van den Berg, Hagenouw & Coppens (2005, IOVS 46:2627, "The ciliary corona:
+//! physical model and simulation of the fine needles radiating from point light sources") model the
+//! lens's forward scatter. Every particle of the eye (cornea, lens, vitreous, retina layer) inside the
+//! open pupil this frame adds its pattern, and so does the pupil itself (ε = 1, a = the pupil radius), so
+//! the wide part follows the particles, the lids (through A_T and which particles are uncovered) and the
+//! pupil. The sum over wavelengths is folded into one table per channel,
+//! H_c(u) = Σᵢ v̂_c,i λᵢ⁻² [2 J₁(2π u/λᵢ)/(2π u/λᵢ)]² with u = a sin θ and v̂_c,i the channel's normalised
+//! weight of wavelength i, so that a disc adds ε π a² H_c(a sin θ); particles are binned by radius
+//! (bins 3 % wide). [`airy_density`] is the one-disc, one-wavelength oracle.
+//!
+//! **The lenticular halo.** The lens fibres are a radial grating: seen along the axis they are radial
+//! bands of a nearly constant width, so every patch of the lens diffracts tangentially at
+//! sin θ = λ/p, and the patches of all orientations make a ring, red outside (Simpson 1953, "Ocular haloes
+//! and coronas", Br J Ophthalmol 37:450–486, who traced the halo to the lens fibres and measured the red
+//! ring at a radius of about 4°). The ring carries the fraction η·f of the light, f the share of the pupil
+//! area over the fibred zone (r > `lens.fibre_inner_mm`), η the first-order efficiency of the grating,
+//! spread as a Gaussian in θ of relative width `HALO_WIDTH` (the grating's coherent extent of about 20
+//! fibres, *choose*). The pitch p is far below a grid sample, so only this term carries the halo.
+//!
+//! **(b) The fill to the CIE 180 glare spread function (F).** What the modelled parts do not scatter is
+//! filled up to the normalised CIE 180 GSF G (see [`crate::psf::gsf`]) for the configured age and
+//! pigmentation: F(θ) = max(0, G(θ) − M(θ)) for θ ≥ 0.1° (the function's range of validity), with M the
+//! model's own azimuthal mean on the first frame: the whole Airy patterns of the pupil rim and of every
+//! particle, and the halo (the near field's in-window scatter is the same light, sampled on the grid).
+//! M is first averaged over ±[`FILL_SMOOTHING`] in ln θ, so that narrow features (the halo ring) stand out
+//! above the CIE level instead of being filled around. F is made once, on frame 0 (also by a run that skips frames), and kept: later frames' particles, lids
+//! and pupil then move the wide part around the CIE level instead of being held to it. F is spectrally
+//! flat (CIE's function is for white light).
+
+use glam::DMat3;
+
+use crate::psf::gsf::Gsf;
+use crate::spectral::spectrum::SpectralSample;
+
+/// Relative Gaussian width σ/θ of the halo ring at one wavelength (*choose*).
+pub const HALO_WIDTH: f64 = 0.05;
+/// Smallest angle of the radial tables, degrees.
+pub const AXIS_MIN_DEG: f64 = 0.005;
+/// Largest angle of the radial tables, degrees (a 120° field's corner is ≤ 90° from its centre; CIE 180
+/// holds to 100°).
+pub const AXIS_MAX_DEG: f64 = 100.0;
+/// Samples of the radial tables (log-spaced: 0.6 % apart).
+pub const AXIS_SAMPLES: usize = 1536;
+/// Where the CIE fill starts, degrees (CIE 180's lower limit of validity).
+pub const FILL_FROM_DEG: f64 = 0.1;
+/// Half-width in ln θ of the smoothing of the modelled profile before the fill (±0.25: a factor 1.28 each
+/// way, wider than the halo ring's ±10 % spectral spread, narrower than the CIE function's own scales).
+pub const FILL_SMOOTHING: f64 = 0.25;
+/// Ratio between neighbouring radius bins of the particles.
+const BIN_RATIO: f64 = 1.03;
+
+/// Bessel function J₀ (Abramowitz & Stegun 9.4.1 and 9.4.3; |error| < 5·10⁻⁸).
+pub fn bessel_j0(x: f64) -> f64 {
+    let ax = x.abs();
+    if ax <= 3.0 {
+        let y = (ax / 3.0).powi(2);
+        1.0 + y
+            * (-2.249_999_7
+                + y * (1.265_620_8
+                    + y * (-0.316_386_6 + y * (0.044_447_9 + y * (-0.003_944_4 + y * 0.000_210_0)))))
+    } else {
+        let y = 3.0 / ax;
+        let f0 = 0.797_884_56
+            + y * (-0.000_000_77
+                + y * (-0.005_527_40
+                    + y * (-0.000_095_12
+                        + y * (0.001_372_37 + y * (-0.000_728_05 + y * 0.000_144_76)))));
+        let t0 = ax - 0.785_398_16
+            + y * (-0.041_663_97
+                + y * (-0.000_039_54
+                    + y * (0.002_625_73
+                        + y * (-0.000_541_25 + y * (-0.000_293_33 + y * 0.000_135_58)))));
+        f0 * t0.cos() / ax.sqrt()
+    }
+}
+
+/// Bessel function J₁ (Abramowitz & Stegun 9.4.4 and 9.4.6; |error| < 4·10⁻⁸).
+pub fn bessel_j1(x: f64) -> f64 {
+    let ax = x.abs();
+    let v = if ax <= 3.0 {
+        let y = (ax / 3.0).powi(2);
+        ax * (0.5
+            + y * (-0.562_499_85
+                + y * (0.210_935_73
+                    + y * (-0.039_542_89 + y * (0.004_433_19 + y * (-0.000_317_61 + y * 0.000_011_09))))))
+    } else {
+        let y = 3.0 / ax;
+        let f1 = 0.797_884_56
+            + y * (0.000_001_56
+                + y * (0.016_596_67
+                    + y * (0.000_171_05
+                        + y * (-0.002_495_11 + y * (0.001_136_53 - y * 0.000_200_33)))));
+        let t1 = ax - 2.356_194_49
+            + y * (0.124_996_12
+                + y * (0.000_056_50
+                    + y * (-0.006_378_79
+                        + y * (0.000_743_48 + y * (0.000_798_24 - y * 0.000_291_66)))));
+        f1 * t1.cos() / ax.sqrt()
+    };
+    if x < 0.0 { -v } else { v }
+}
+
+/// The Airy intensity [2 J₁(x)/x]² (1 at x = 0).
+pub fn airy(x: f64) -> f64 {
+    if x.abs() < 1e-8 {
+        1.0
+    } else {
+        let v = 2.0 * bessel_j1(x) / x;
+        v * v
+    }
+}
+
+/// The fraction of a disc's Airy pattern beyond x = k a sin θ: J₀(x)² + J₁(x)² (Rayleigh; Born & Wolf
+/// §8.5.2, the encircled energy 1 − J₀² − J₁²).
+pub fn airy_beyond(x: f64) -> f64 {
+    let (j0, j1) = (bessel_j0(x), bessel_j1(x));
+    j0 * j0 + j1 * j1
+}
+
+/// The oracle of one disc at one wavelength: dε/dΩ in sr⁻¹ of a disc of radius `a_mm` carrying the
+/// fraction `epsilon` of the light, at `theta_deg` and `nm`.
+pub fn airy_density(epsilon: f64, a_mm: f64, nm: f64, theta_deg: f64) -> f64 {
+    let lambda_mm = nm * 1e-6;
+    let x = std::f64::consts::TAU / lambda_mm * a_mm * theta_deg.to_radians().sin();
+    epsilon * std::f64::consts::PI * a_mm * a_mm / (lambda_mm * lambda_mm) * airy(x)
+}
+
+/// A log-spaced axis: value(j) = exp(ln_lo + j·step), j in 0..n.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogAxis {
+    /// ln of the first value.
+    pub ln_lo: f64,
+    /// Step in ln.
+    pub step: f64,
+    /// Number of samples.
+    pub n: usize,
+}
+
+impl LogAxis {
+    /// `n` samples from `lo` to `hi`.
+    pub fn new(lo: f64, hi: f64, n: usize) -> Self {
+        Self {
+            ln_lo: lo.ln(),
+            step: (hi / lo).ln() / (n - 1) as f64,
+            n,
+        }
+    }
+
+    /// The j-th value.
+    pub fn value(&self, j: usize) -> f64 {
+        (self.ln_lo + self.step * j as f64).exp()
+    }
+
+    /// Linear interpolation in ln of the table `values` at `v` (0 outside the axis).
+    pub fn interpolate(&self, values: &[f64], v: f64) -> f64 {
+        if v <= 0.0 {
+            return 0.0;
+        }
+        let x = (v.ln() - self.ln_lo) / self.step;
+        if x < 0.0 || x > (self.n - 1) as f64 {
+            return 0.0;
+        }
+        let j = (x.floor() as usize).min(self.n - 2);
+        let f = x - j as f64;
+        values[j] * (1.0 - f) + values[j + 1] * f
+    }
+}
+
+/// The weights of the spectral samples in each output channel (R, G, B, and Y for the luminance), each
+/// channel's weights summing to 1.
+pub fn channel_weights(samples: &[SpectralSample], xyz_to_rgb: DMat3) -> [Vec<f64>; 4] {
+    let mut w: [Vec<f64>; 4] = Default::default();
+    for s in samples {
+        let rgb = xyz_to_rgb * s.xyz;
+        w[0].push(rgb.x);
+        w[1].push(rgb.y);
+        w[2].push(rgb.z);
+        w[3].push(s.xyz.y);
+    }
+    for channel in &mut w {
+        let sum: f64 = channel.iter().sum();
+        if sum != 0.0 {
+            channel.iter_mut().for_each(|v| *v /= sum);
+        }
+    }
+    w
+}
+
+/// A disc that scatters: radius in mm and (1 − t)² π a² in mm² (the light it diffracts).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scatterer {
+    /// Radius in mm.
+    pub radius_mm: f64,
+    /// (1 − t)² π a², mm².
+    pub scatter_mm2: f64,
+}
+
+impl Scatterer {
+    /// A disc of radius `radius_mm` and amplitude transmittance `t`.
+    pub fn disc(radius_mm: f64, t: f64) -> Self {
+        Self {
+            radius_mm,
+            scatter_mm2: (1.0 - t).powi(2) * std::f64::consts::PI * radius_mm * radius_mm,
+        }
+    }
+}
+
+/// The lens-fibre grating of the halo.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Halo {
+    /// Grating pitch, mm.
+    pub pitch_mm: f64,
+    /// First-order efficiency η of the fibred zone.
+    pub efficiency: f64,
+    /// Radius where the fibres start, mm.
+    pub inner_mm: f64,
+}
+
+/// What the wide part is made from, made once (a resource field of [`crate::psf::Optics`]'s users).
+#[derive(Clone, Debug)]
+pub struct WideModel {
+    /// The radial axis θ in degrees.
+    pub axis: LogAxis,
+    /// The near field's taper: 1 up to θ_a, 0 from θ_b (degrees).
+    pub taper_deg: (f64, f64),
+    /// The axis of u = a sin θ (mm) of the disc tables.
+    u_axis: LogAxis,
+    /// Per channel (R, G, B, Y), H_c(u) in mm⁻².
+    h: [Vec<f64>; 4],
+    /// Per channel, the halo ring of unit energy over the θ axis, sr⁻¹.
+    halo_unit: [Vec<f64>; 4],
+    /// The halo grating.
+    pub halo: Halo,
+    /// The normalised CIE 180 GSF.
+    pub gsf: Gsf,
+    /// sin θ · θ(rad) · 2π · Δln at every axis sample: the solid angle of its shell (the integration
+    /// weights of the log axis, trapezoid in ln θ).
+    shell_sr: Vec<f64>,
+    /// The taper (1 − τ) on the axis.
+    outside: Vec<f64>,
+}
+
+/// One frame's wide part and the near field's share.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WideFrame {
+    /// Per channel (R, G, B, Y), W_c on the axis, sr⁻¹.
+    pub density: [Vec<f64>; 4],
+    /// Per channel, ∫ W_c dΩ.
+    pub energy: [f64; 4],
+    /// Per channel, ∫ (1 − τ) D_c dΩ (the structures' share of the wide part).
+    pub structures: [f64; 4],
+    /// ∫ F dΩ, the CIE fill's share.
+    pub fill_energy: f64,
+}
+
+impl WideFrame {
+    /// The near field's weight w_c = 1 − ∫ W_c dΩ (0 when nothing passes).
+    pub fn near_weight(&self, c: usize) -> f64 {
+        (1.0 - self.energy[c]).max(0.0)
+    }
+}
+
+/// The cos² taper: 1 below a, 0 above b.
+pub fn taper(theta: f64, (a, b): (f64, f64)) -> f64 {
+    if theta <= a {
+        1.0
+    } else if theta >= b {
+        0.0
+    } else {
+        let s = (theta - a) / (b - a);
+        (0.5 * std::f64::consts::PI * s).cos().powi(2)
+    }
+}
+
+impl WideModel {
+    /// The model for a grid of side `n` and width `width_mm` at `reference_nm`, the spectral `samples`,
+    /// the halo grating and the eye's age and pigmentation.
+    pub fn new(
+        n: usize,
+        width_mm: f64,
+        reference_nm: f64,
+        samples: &[SpectralSample],
+        xyz_to_rgb: DMat3,
+        halo: Halo,
+        gsf: Gsf,
+    ) -> Self {
+        // The window of the shortest wavelength (the scaled and exact PSFs are zero beyond it).
+        let shortest = samples
+            .iter()
+            .map(|s| s.nm)
+            .fold(reference_nm, f64::min);
+        let half_window_deg = (0.5 * n as f64 * shortest * 1e-6 / width_mm).to_degrees();
+        let taper_deg = (0.75 * half_window_deg, 0.95 * half_window_deg);
+        let axis = LogAxis::new(AXIS_MIN_DEG, AXIS_MAX_DEG, AXIS_SAMPLES);
+        let weights = channel_weights(samples, xyz_to_rgb);
+        let u_axis = LogAxis::new(1e-9, 20.0, 8192);
+        let h = weights.clone().map(|w| {
+            (0..u_axis.n)
+                .map(|j| {
+                    let u = u_axis.value(j);
+                    samples
+                        .iter()
+                        .zip(&w)
+                        .map(|(s, &wi)| {
+                            let l = s.nm * 1e-6;
+                            wi / (l * l) * airy(std::f64::consts::TAU * u / l)
+                        })
+                        .sum()
+                })
+                .collect()
+        });
+        let shell_sr: Vec<f64> = (0..axis.n)
+            .map(|j| {
+                let t = axis.value(j).to_radians();
+                let end = if j == 0 || j == axis.n - 1 { 0.5 } else { 1.0 };
+                std::f64::consts::TAU * t.sin() * t * axis.step * end
+            })
+            .collect();
+        let halo_unit = weights.map(|w| {
+            let mut ring = vec![0.0; axis.n];
+            for (s, &wi) in samples.iter().zip(&w) {
+                let sin = s.nm * 1e-6 / halo.pitch_mm;
+                if sin >= 1.0 {
+                    continue;
+                }
+                let centre = sin.asin().to_degrees();
+                let sigma = HALO_WIDTH * centre;
+                // A Gaussian in θ of unit energy over the sphere.
+                let shape: Vec<f64> = (0..axis.n)
+                    .map(|j| (-0.5 * ((axis.value(j) - centre) / sigma).powi(2)).exp())
+                    .collect();
+                let energy: f64 = shape.iter().zip(&shell_sr).map(|(v, s)| v * s).sum();
+                if energy > 0.0 {
+                    for (r, v) in ring.iter_mut().zip(&shape) {
+                        *r += wi * v / energy;
+                    }
+                }
+            }
+            ring
+        });
+        let outside = (0..axis.n)
+            .map(|j| 1.0 - taper(axis.value(j), taper_deg))
+            .collect();
+        Self {
+            axis,
+            taper_deg,
+            u_axis,
+            h,
+            halo_unit,
+            halo,
+            gsf,
+            shell_sr,
+            outside,
+        }
+    }
+
+    /// ∫ f dΩ over the axis for a table `f` on it.
+    pub fn integrate(&self, f: &[f64]) -> f64 {
+        f.iter().zip(&self.shell_sr).map(|(v, s)| v * s).sum()
+    }
+
+    /// D_c on the axis for channel `c`: every scatterer's Airy pattern (binned by radius), the pupil
+    /// rim's and the halo, for a pupil of `pupil_radius_mm` and transmitted area `transmitted_mm2`, into
+    /// `out`; beyond the near field's taper start only, or over the `whole` axis.
+    #[allow(clippy::too_many_arguments)]
+    pub fn structures(
+        &self,
+        c: usize,
+        scatterers: &[Scatterer],
+        pupil_radius_mm: f64,
+        transmitted_mm2: f64,
+        whole: bool,
+        out: &mut [f64],
+    ) {
+        out.fill(0.0);
+        if transmitted_mm2 <= 0.0 {
+            return;
+        }
+        for (a, scatter) in bin_by_radius(scatterers) {
+            self.add_disc(c, a, scatter / transmitted_mm2, whole, out);
+        }
+        if pupil_radius_mm > 0.0 {
+            self.add_disc(c, pupil_radius_mm, 1.0, whole, out);
+        }
+        let r2 = pupil_radius_mm * pupil_radius_mm;
+        let fibred = if r2 > 0.0 {
+            ((r2 - self.halo.inner_mm.powi(2)) / r2).max(0.0)
+        } else {
+            0.0
+        };
+        let halo = self.halo.efficiency * fibred;
+        for (o, v) in out.iter_mut().zip(&self.halo_unit[c]) {
+            *o += halo * v;
+        }
+    }
+
+    /// Adds ε π a² H_c(a sin θ) to `out` (beyond the taper start only unless `whole`).
+    fn add_disc(&self, c: usize, a: f64, eps: f64, whole: bool, out: &mut [f64]) {
+        let scale = eps * std::f64::consts::PI * a * a;
+        for (j, o) in out.iter_mut().enumerate() {
+            if !whole && self.outside[j] == 0.0 {
+                continue;
+            }
+            let u = a * self.axis.value(j).to_radians().sin();
+            *o += scale * self.u_axis.interpolate(&self.h[c], u);
+        }
+    }
+
+    /// The fill F on the axis: max(0, G − M) from [`FILL_FROM_DEG`] on, with M = `modelled`, the
+    /// luminance of the model's own azimuthal mean (the structures' whole patterns, pupil rim included:
+    /// [`WideModel::structures`] over the whole axis). Made from the eye's parts alone (not the FFT), so
+    /// a run that skips frames makes the same fill.
+    pub fn fill(&self, modelled: &[f64]) -> Vec<f64> {
+        let smooth = self.smoothed(modelled);
+        (0..self.axis.n)
+            .map(|j| {
+                let theta = self.axis.value(j);
+                if theta >= FILL_FROM_DEG {
+                    (self.gsf.density_sr(theta) - smooth[j]).max(0.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// `f` averaged over ±[`FILL_SMOOTHING`] in ln θ, weighted by solid angle (so the smoothing keeps
+    /// energy): the level that narrow features such as the halo ring stand out from.
+    pub fn smoothed(&self, f: &[f64]) -> Vec<f64> {
+        let half = (FILL_SMOOTHING / self.axis.step).round() as usize;
+        let n = self.axis.n;
+        (0..n)
+            .map(|j| {
+                let (lo, hi) = (j.saturating_sub(half), (j + half).min(n - 1));
+                let (mut num, mut den) = (0.0, 0.0);
+                for k in lo..=hi {
+                    num += f[k] * self.shell_sr[k];
+                    den += self.shell_sr[k];
+                }
+                if den > 0.0 { num / den } else { 0.0 }
+            })
+            .collect()
+    }
+
+    /// This frame's wide part: W_c = (1 − τ) D_c + F for R, G, B and Y, with their energies.
+    pub fn frame(
+        &self,
+        scatterers: &[Scatterer],
+        pupil_radius_mm: f64,
+        transmitted_mm2: f64,
+        fill: &[f64],
+        out: &mut WideFrame,
+    ) {
+        let fill_energy = self.integrate(fill);
+        out.fill_energy = fill_energy;
+        for c in 0..4 {
+            let mut d = std::mem::take(&mut out.density[c]);
+            d.resize(self.axis.n, 0.0);
+            self.structures(c, scatterers, pupil_radius_mm, transmitted_mm2, false, &mut d);
+            for (v, o) in d.iter_mut().zip(&self.outside) {
+                *v *= o;
+            }
+            out.structures[c] = self.integrate(&d);
+            for (v, f) in d.iter_mut().zip(fill) {
+                *v += f;
+            }
+            out.energy[c] = out.structures[c] + fill_energy;
+            out.density[c] = d;
+        }
+    }
+}
+
+/// The scatterers binned by radius (bins `BIN_RATIO` wide): per bin, the scatter-weighted mean radius
+/// and the summed (1 − t)² π a², in radius order.
+pub fn bin_by_radius(scatterers: &[Scatterer]) -> Vec<(f64, f64)> {
+    let mut bins: std::collections::BTreeMap<i64, (f64, f64)> = Default::default();
+    for s in scatterers {
+        if s.radius_mm <= 0.0 || s.scatter_mm2 <= 0.0 {
+            continue;
+        }
+        let key = (s.radius_mm.ln() / BIN_RATIO.ln()).floor() as i64;
+        let e = bins.entry(key).or_insert((0.0, 0.0));
+        e.0 += s.radius_mm * s.scatter_mm2;
+        e.1 += s.scatter_mm2;
+    }
+    bins.into_values().map(|(ra, s)| (ra / s, s)).collect()
+}
+
+/// The azimuthal mean of a centred N × N plane (sample spacing `deg_per_px` degrees, values as fractions
+/// per sample) on the axis, as a density in sr⁻¹: ring means over one-sample-wide rings, interpolated.
+pub fn azimuthal_density(plane: &[f32], n: usize, deg_per_px: f64, axis: &LogAxis) -> Vec<f64> {
+    let c = (n / 2) as f64;
+    let rings = n / 2 + 2;
+    let (mut sum, mut count) = (vec![0.0f64; rings], vec![0usize; rings]);
+    for r in 0..n {
+        for k in 0..n {
+            let d = ((r as f64 - c).powi(2) + (k as f64 - c).powi(2)).sqrt();
+            let i = d.round() as usize;
+            if i < rings {
+                sum[i] += f64::from(plane[r * n + k]);
+                count[i] += 1;
+            }
+        }
+    }
+    let pixel_sr = deg_per_px.to_radians().powi(2);
+    let mean: Vec<f64> = sum
+        .iter()
+        .zip(&count)
+        .map(|(s, &k)| if k > 0 { s / k as f64 / pixel_sr } else { 0.0 })
+        .collect();
+    (0..axis.n)
+        .map(|j| {
+            let x = axis.value(j) / deg_per_px;
+            let i = x.floor() as usize;
+            if i + 1 >= rings - 1 {
+                return 0.0;
+            }
+            let f = x - i as f64;
+            mean[i] * (1.0 - f) + mean[i + 1] * f
+        })
+        .collect()
+}
+
+/// `plane` (a centred N × N PSF plane, sample spacing `deg_per_px`) times the taper τ, scaled to sum 1
+/// (all zero if nothing is left).
+pub fn tapered(plane: &[f32], n: usize, deg_per_px: f64, taper_deg: (f64, f64)) -> Vec<f32> {
+    let c = (n / 2) as f64;
+    let mut out: Vec<f32> = plane
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let d = ((((i / n) as f64 - c).powi(2) + ((i % n) as f64 - c).powi(2)).sqrt()) * deg_per_px;
+            v * taper(d, taper_deg) as f32
+        })
+        .collect();
+    let sum: f64 = out.iter().map(|&v| f64::from(v)).sum();
+    if sum > 0.0 {
+        let inv = (1.0 / sum) as f32;
+        out.iter_mut().for_each(|v| *v *= inv);
+    }
+    out
+}
+
+/// The composite PSF's azimuthal mean in channel `c` on the model's axis, sr⁻¹: the tapered near field
+/// `plane` weighted by the frame's near weight, plus the frame's wide part.
+pub fn composite_profile(
+    model: &WideModel,
+    frame: &WideFrame,
+    c: usize,
+    plane: &[f32],
+    n: usize,
+    deg_per_px: f64,
+) -> Vec<f64> {
+    let near = tapered(plane, n, deg_per_px, model.taper_deg);
+    let w = frame.near_weight(c);
+    azimuthal_density(&near, n, deg_per_px, &model.axis)
+        .iter()
+        .zip(&frame.density[c])
+        .map(|(v, d)| w * v + d)
+        .collect()
+}

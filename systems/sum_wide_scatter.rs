@@ -1,0 +1,96 @@
+//! Reads `Psf` (this frame's transmitted power), the `Pupil`, the `Eyelid`s and every particle
+//! (`StaticParticle`, `LensParticle`, `VitreousParticle`); writes `WidePsf`.
+//!
+//! The model is [`crate::psf::wide`]: every particle inside the open pupil (inside the pupil disc and not
+//! under a lid) adds its own Airy pattern beyond the near field's taper, the pupil its rim's and the lens
+//! fibres the halo. [`make_wide_fill`] makes the fill up to the CIE 180 function once, on frame 0, in
+//! both the frame and the skip schedule (so a resumed run makes the same fill).
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
+
+use crate::eye::components::{Eyelid, LensParticle, LidSide, Pupil, StaticParticle, VitreousParticle};
+use crate::psf::wide::Scatterer;
+use crate::psf::{Psf, WidePsf};
+
+/// The parts that scatter into the wide part: the one pupil, the lids and every particle.
+#[derive(SystemParam)]
+pub struct ScatteringParts<'w, 's> {
+    pupil: Option<Single<'w, 's, &'static Pupil>>,
+    lids: Query<'w, 's, &'static Eyelid>,
+    statics: Query<'w, 's, &'static StaticParticle>,
+    lens: Query<'w, 's, &'static LensParticle>,
+    vitreous: Query<'w, 's, &'static VitreousParticle>,
+}
+
+impl ScatteringParts<'_, '_> {
+    /// The pupil radius in mm, and every particle inside the open pupil into `out`.
+    fn collect(&self, out: &mut Vec<Scatterer>) -> f64 {
+        let radius = self.pupil.as_ref().map_or(0.0, |p| 0.5 * p.diameter_mm);
+        let (mut top, mut bottom) = (f64::INFINITY, f64::NEG_INFINITY);
+        for lid in &self.lids {
+            match lid.side {
+                LidSide::Upper => top = top.min(lid.edge_mm),
+                LidSide::Lower => bottom = bottom.max(lid.edge_mm),
+            }
+        }
+        let open = |c: glam::DVec2| c.length() < radius && c.y < top && c.y > bottom;
+        out.clear();
+        out.extend(
+            self.statics
+                .iter()
+                .filter(|p| open(p.centre_mm))
+                .map(|p| Scatterer::disc(p.radius_mm, p.transmittance)),
+        );
+        out.extend(
+            self.lens
+                .iter()
+                .filter(|p| open(p.centre_mm))
+                .map(|p| Scatterer::disc(p.radius_mm, p.transmittance)),
+        );
+        out.extend(
+            self.vitreous
+                .iter()
+                .filter(|p| open(p.centre_mm))
+                .map(|p| Scatterer::disc(p.projected_radius_mm, p.transmittance)),
+        );
+        radius
+    }
+}
+
+/// Makes the CIE fill from the eye's parts, once (the first frame it runs).
+pub fn make_wide_fill(mut wide: ResMut<WidePsf>, parts: ScatteringParts) {
+    let WidePsf {
+        model,
+        fill,
+        scatterers,
+        ..
+    } = &mut *wide;
+    let Some(model) = model.as_ref() else {
+        return;
+    };
+    if fill.is_some() {
+        return;
+    }
+    let radius = parts.collect(scatterers);
+    // The open pupil's area stands for the transmitted power (the aperture is not drawn in a skipped frame).
+    let area = std::f64::consts::PI * radius * radius;
+    let mut modelled = vec![0.0; model.axis.n];
+    model.structures(3, scatterers, radius, area, true, &mut modelled);
+    *fill = Some(model.fill(&modelled));
+}
+
+/// Sums this frame's wide part.
+pub fn sum_wide_scatter(psf: Res<Psf>, mut wide: ResMut<WidePsf>, parts: ScatteringParts) {
+    let WidePsf {
+        model,
+        fill,
+        frame,
+        scatterers,
+    } = &mut *wide;
+    let (Some(model), Some(fill)) = (model.as_ref(), fill.as_deref()) else {
+        return;
+    };
+    let radius = parts.collect(scatterers);
+    model.frame(scatterers, radius, psf.transmitted_mm2, fill, frame);
+}
