@@ -87,7 +87,7 @@ pub fn bessel_j0(x: f64) -> f64 {
                 + y * (-0.005_527_40
                     + y * (-0.000_095_12
                         + y * (0.001_372_37 + y * (-0.000_728_05 + y * 0.000_144_76)))));
-        let t0 = ax - 0.785_398_16
+        let t0 = ax - std::f64::consts::FRAC_PI_4
             + y * (-0.041_663_97
                 + y * (-0.000_039_54
                     + y * (0.002_625_73
@@ -112,7 +112,7 @@ pub fn bessel_j1(x: f64) -> f64 {
                 + y * (0.016_596_67
                     + y * (0.000_171_05
                         + y * (-0.002_495_11 + y * (0.001_136_53 - y * 0.000_200_33)))));
-        let t1 = ax - 2.356_194_49
+        let t1 = ax - 3.0 * std::f64::consts::FRAC_PI_4
             + y * (0.124_996_12
                 + y * (0.000_056_50
                     + y * (-0.006_378_79
@@ -455,9 +455,9 @@ impl WideModel {
             .map(|j| {
                 let (lo, hi) = (j.saturating_sub(half), (j + half).min(n - 1));
                 let (mut num, mut den) = (0.0, 0.0);
-                for k in lo..=hi {
-                    num += f[k] * self.shell_sr[k];
-                    den += self.shell_sr[k];
+                for (v, s) in f[lo..=hi].iter().zip(&self.shell_sr[lo..=hi]) {
+                    num += v * s;
+                    den += s;
                 }
                 if den > 0.0 { num / den } else { 0.0 }
             })
