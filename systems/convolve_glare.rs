@@ -6,16 +6,28 @@
 //! `glare.threshold_cd_m2`; the others pass through unchanged. Energy is conserved: Σ output = Σ input up
 //! to the light the PSF carries beyond the frame. A closed eye (a full blink: no light through the pupil)
 //! sees a black frame.
+//!
+//! With a wide part (`optics.wide_scatter`), the near kernel is tapered (τ of [`crate::psf::wide`]) and
+//! weighted by the near field's share of each channel, and the wide part is added from two coarser levels
+//! ([`crate::glare::wide`]) over the whole frame and its margin. With `glare.brightness = "retinal"` the
+//! frame is then scaled by the transmitted power over the adapted open eye's (π/4 d² at spawn), so lids,
+//! squints, blinks and the pupil dim it.
 
 use bevy_ecs::prelude::*;
 
+use crate::config::Brightness;
 use crate::glare::composite::{
     Composite, SourceFrame, crop_and_restore, normalise_kernels, split_bright,
 };
-use crate::psf::Psf;
+use crate::psf::{Psf, WidePsf};
 
 /// Composites this frame's glare.
-pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: ResMut<Composite>) {
+pub fn convolve_glare(
+    psf: Res<Psf>,
+    wide_psf: Option<Res<WidePsf>>,
+    source: Res<SourceFrame>,
+    mut composite: ResMut<Composite>,
+) {
     let Composite {
         size: (w, h),
         margin,
@@ -28,6 +40,10 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
         convolved,
         output,
         closed,
+        taper_mask,
+        wide,
+        reference_mm2,
+        gain,
         ..
     } = &mut *composite;
     let (w, h, m, r) = (*w, *h, *margin, *r);
@@ -39,7 +55,25 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
         let [p0, p1, p2] = &psf.rgb;
         resampler.resample([p0, p1, p2], [k0, k1, k2]);
     }
+    if let Some(mask) = taper_mask {
+        for kernel in kernels.iter_mut() {
+            kernel
+                .iter_mut()
+                .zip(mask.iter())
+                .for_each(|(v, m)| *v *= m);
+        }
+    }
     normalise_kernels(kernels);
+    let wide_frame = wide_psf
+        .as_ref()
+        .filter(|w| w.model.is_some() && w.fill.is_some())
+        .map(|w| &w.frame);
+    if let Some(frame) = wide_frame {
+        for (c, kernel) in kernels.iter_mut().enumerate() {
+            let weight = frame.near_weight(c) as f32;
+            kernel.iter_mut().for_each(|v| *v *= weight);
+        }
+    }
     let src = &source.image;
     let (fw, fh) = (src.width, src.height);
     assert!(
@@ -52,10 +86,25 @@ pub fn convolve_glare(psf: Res<Psf>, source: Res<SourceFrame>, mut composite: Re
     let [o0, o1, o2] = convolved;
     let [k0, k1, k2] = kernels;
     convolver.convolve([b0, b1, b2], [k0, k1, k2], k, [o0, o1, o2]);
+    if let (Some(levels), Some(frame)) = (wide.as_mut(), wide_frame) {
+        let [d0, d1, d2, _] = &frame.density;
+        levels.convolve_add([d0, d1, d2], [b0, b1, b2], fw, [o0, o1, o2]);
+    }
     // Crop the margin; add back what passed through (the source minus its bright part).
     if *closed {
         output.rgb.fill([0.0; 3]);
         return;
     }
     crop_and_restore(src, [b0, b1, b2], [o0, o1, o2], m, output);
+    *gain = match glare.brightness {
+        Brightness::Retinal if *reference_mm2 > 0.0 => psf.transmitted_mm2 / *reference_mm2,
+        _ => 1.0,
+    };
+    if *gain != 1.0 {
+        let g = *gain as f32;
+        output
+            .rgb
+            .iter_mut()
+            .for_each(|p| *p = [p[0] * g, p[1] * g, p[2] * g]);
+    }
 }

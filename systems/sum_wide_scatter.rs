@@ -9,7 +9,9 @@
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 
-use crate::eye::components::{Eyelid, LensParticle, LidSide, Pupil, StaticParticle, VitreousParticle};
+use crate::eye::components::{
+    Eyelid, LensParticle, LidSide, Pupil, StaticParticle, VitreousParticle,
+};
 use crate::psf::wide::Scatterer;
 use crate::psf::{Psf, WidePsf};
 
@@ -54,6 +56,8 @@ impl ScatteringParts<'_, '_> {
                 .filter(|p| open(p.centre_mm))
                 .map(|p| Scatterer::disc(p.projected_radius_mm, p.transmittance)),
         );
+        // By radius, so that each radius bin is one run (sort_unstable allocates nothing).
+        out.sort_unstable_by(|a, b| a.radius_mm.total_cmp(&b.radius_mm));
         radius
     }
 }

@@ -28,22 +28,25 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn steady_state_frames_do_not_allocate() {
-    use eyeglare::glare::composite::{Composite, SourceFrame};
-    use eyeglare::psf::{Psf, insert_optics};
+    use eyeglare::glare::composite::SourceFrame;
+    use eyeglare::psf::insert_optics;
     use eyeglare::util::image::HdrImage;
     let mut config = eyeglare::Config::default();
     config.aperture.grid = 128;
     let mut sim = eyeglare::Simulation::new(&config);
     insert_optics(&mut sim.world, &config, false).unwrap();
-    let (n, dpp) = {
-        let psf = sim.world.resource::<Psf>();
-        (psf.n, psf.degrees_per_pixel)
-    };
     let mut image = HdrImage::new(200, 120);
     image.rgb[60 * 200 + 100] = [1e5; 3];
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    sim.world
-        .insert_resource(Composite::new(200, 120, 10.0, n, dpp, &config.glare, false));
+    let composite = eyeglare::export::glare_series::composite_for(
+        &mut sim.world,
+        200,
+        120,
+        10.0,
+        &config.glare,
+        false,
+    );
+    sim.world.insert_resource(composite);
     // Warm up: plans, thread pool, first-frame settling, the static aperture.
     for _ in 0..10 {
         sim.step();
@@ -76,7 +79,9 @@ fn steady_state_frames_do_not_allocate() {
     println!(
         "allocations per steady-state frame: {outside} driven from outside the pool, {inside} inside it"
     );
-    assert!(outside <= 0.2, "{outside} allocations per frame");
+    // From outside the pool, rayon's injector allocates a block per 63 injected jobs: about one per 3
+    // frames with the wide part's levels.
+    assert!(outside <= 0.5, "{outside} allocations per frame");
     assert!(
         inside == 0.0,
         "{inside} allocations per frame inside the pool"

@@ -95,7 +95,8 @@ fn composite_world(
     psf.degrees_per_pixel = psf_dpp;
     psf.rgb = [psf_plane.to_vec(), psf_plane.to_vec(), psf_plane.to_vec()];
     psf.transmitted_mm2 = 1.0;
-    let composite = Composite::new(w, h, vfov, n, psf_dpp, glare, margin);
+    // No wide part; no pupil, so no brightness reference (gain 1).
+    let composite = Composite::new(w, h, vfov, n, psf_dpp, glare, margin, None, 0.0);
     let m = composite.margin;
     world.insert_resource(psf);
     world.insert_resource(SourceFrame {

@@ -8,8 +8,8 @@
 use std::time::Duration;
 
 use criterion::Criterion;
-use eyeglare::glare::composite::{Composite, SourceFrame};
-use eyeglare::psf::{Psf, insert_optics};
+use eyeglare::glare::composite::SourceFrame;
+use eyeglare::psf::insert_optics;
 use eyeglare::util::image::HdrImage;
 use eyeglare::{Config, Simulation};
 
@@ -93,13 +93,16 @@ pub fn frame_world(w: usize, h: usize) -> Simulation {
             [2.0, 2.0, 2.5]
         };
     }
-    let (n, dpp) = {
-        let psf = sim.world.resource::<Psf>();
-        (psf.n, psf.degrees_per_pixel)
-    };
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    sim.world
-        .insert_resource(Composite::new(w, h, 40.0, n, dpp, &config.glare, false));
+    let composite = eyeglare::export::glare_series::composite_for(
+        &mut sim.world,
+        w,
+        h,
+        40.0,
+        &config.glare,
+        false,
+    );
+    sim.world.insert_resource(composite);
     sim.fast_forward_to(3);
     sim.step();
     sim

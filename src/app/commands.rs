@@ -138,7 +138,10 @@ pub(super) fn scatter_budget(args: &BudgetArgs) -> Result<(), Error> {
             "composite PSF against CIE 180 (age {age}, p {}), mean of {} frames:",
             c.eye.pigmentation, cal.frames
         );
-        println!("{:>8} {:>12} {:>12} {:>7}", "angle", "eyeglare", "CIE 180", "ratio");
+        println!(
+            "{:>8} {:>12} {:>12} {:>7}",
+            "angle", "eyeglare", "CIE 180", "ratio"
+        );
         for t in [0.1, 0.3, 0.5, 1.0, 2.0, 3.5, 5.0, 10.0, 20.0, 30.0, 60.0] {
             let (e, g) = (cal.at(t), cal.axis.interpolate(&cal.cie, t));
             println!("{t:>7}° {e:>12.4e} {g:>12.4e} {:>7.3}", e / g);

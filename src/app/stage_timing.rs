@@ -9,8 +9,8 @@ use bevy_ecs::prelude::*;
 use crate::camera::render::Renderer;
 use crate::config::Config;
 use crate::error::Error;
-use crate::glare::composite::{Composite, SourceFrame};
-use crate::psf::{Psf, insert_optics};
+use crate::glare::composite::SourceFrame;
+use crate::psf::insert_optics;
 use crate::schedule::Simulation;
 use crate::systems::{compute_psf, convolve_glare, integrate_spectrum, rasterise_aperture};
 use crate::util::image::HdrImage;
@@ -75,10 +75,6 @@ pub fn time_stages(
         push(label, median_of(runs, || schedule.run(&mut sim.world)));
     }
     // Glare composition on a synthetic frame with street-light highlights.
-    let (psf_n, dpp) = {
-        let psf = sim.world.resource::<Psf>();
-        (psf.n, psf.degrees_per_pixel)
-    };
     let mut image = HdrImage::new(width, height);
     for (i, p) in image.rgb.iter_mut().enumerate() {
         *p = if i % 9973 == 0 {
@@ -88,15 +84,15 @@ pub fn time_stages(
         };
     }
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    sim.world.insert_resource(Composite::new(
+    let composite = crate::export::glare_series::composite_for(
+        &mut sim.world,
         width,
         height,
         40.0,
-        psf_n,
-        dpp,
         &config.glare,
         false,
-    ));
+    );
+    sim.world.insert_resource(composite);
     let mut convolve = system_schedule(convolve_glare);
     push(
         format!("convolve glare ({width} x {height})"),

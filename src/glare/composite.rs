@@ -6,6 +6,8 @@ use rayon::prelude::*;
 
 use crate::config::GlareConfig;
 use crate::glare::convolve::{Convolver, KernelResampler, kernel_radius};
+use crate::glare::wide::{FrameGeometry, WideLevels};
+use crate::psf::wide::{WideModel, taper};
 use crate::util::colour::luminance;
 use crate::util::image::HdrImage;
 
@@ -55,12 +57,23 @@ pub struct Composite {
     pub output: HdrImage,
     /// Whether the eye was closed (no light through the pupil) this frame.
     pub closed: bool,
+    /// Per near-kernel pixel, the wide model's taper τ of the near field (None without a wide part).
+    pub taper_mask: Option<Vec<f32>>,
+    /// The wide part's coarse levels (None without a wide part).
+    pub wide: Option<WideLevels>,
+    /// Transmitted power of the adapted open eye, mm² (the reference of `glare.brightness = "retinal"`):
+    /// π/4 d² at the pupil's mean diameter at spawn.
+    pub reference_mm2: f64,
+    /// This frame's brightness gain: transmitted / reference power (retinal) or 1 (normalised).
+    pub gain: f64,
 }
 
 impl Composite {
     /// Plans for frames of `width` × `height` with vertical field of view `vfov_deg`, PSFs of side `n`
-    /// sampled at `psf_deg_per_px`. The margin is the PSF's reach, capped by `glare.max_margin_px`, and 0
-    /// when `with_margin` is false (input images have nothing beyond their frame).
+    /// sampled at `psf_deg_per_px`, and the wide part of `wide` (if any). The margin is the near PSF's
+    /// reach, capped by `glare.max_margin_px`, and 0 when `with_margin` is false (input images have
+    /// nothing beyond their frame). The brightness reference is the open pupil of `open_pupil_mm`.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         width: usize,
         height: usize,
@@ -69,6 +82,8 @@ impl Composite {
         psf_deg_per_px: f64,
         glare: &GlareConfig,
         with_margin: bool,
+        wide: Option<&WideModel>,
+        open_pupil_mm: f64,
     ) -> Self {
         let image_deg_per_px = degrees_per_pixel(vfov_deg, height);
         let q = psf_deg_per_px * glare.scale / image_deg_per_px;
@@ -81,7 +96,32 @@ impl Composite {
         let (fw, fh) = (width + 2 * margin, height + 2 * margin);
         let k = 2 * r + 1;
         let plane = |len: usize| [vec![0f32; len], vec![0f32; len], vec![0f32; len]];
+        let geometry = FrameGeometry {
+            tan_per_px: image_deg_per_px.to_radians().tan(),
+            scale: glare.scale,
+        };
+        let taper_mask = wide.map(|model| {
+            (0..k * k)
+                .map(|p| {
+                    let (dx, dy) = ((p % k) as f64 - r as f64, (p / k) as f64 - r as f64);
+                    let theta_img = ((dx * dx + dy * dy).sqrt() * geometry.tan_per_px)
+                        .atan()
+                        .to_degrees();
+                    taper(theta_img / glare.scale, model.taper_deg) as f32
+                })
+                .collect()
+        });
+        let wide = wide.map(|model| {
+            // Level 1's pixel: a third of the taper's start, at least one image pixel.
+            let start_px = model.taper_deg.0 * glare.scale / image_deg_per_px;
+            let factor = ((start_px / 3.0).floor() as usize).clamp(1, 64);
+            WideLevels::new(fw, fh, &model.axis, geometry, factor)
+        });
         Self {
+            taper_mask,
+            wide,
+            reference_mm2: 0.25 * std::f64::consts::PI * open_pupil_mm * open_pupil_mm,
+            gain: 1.0,
             size: (width, height),
             margin,
             image_deg_per_px,

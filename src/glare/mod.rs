@@ -1,6 +1,8 @@
 //! The glare stage: each frame's RGB PSF resampled to the image's angular grid and convolved with the
-//! rendered frame ([`convolve`], [`composite`]), then tone mapped for display ([`tonemap`]).
+//! rendered frame ([`convolve`], [`composite`]), the wide part on coarser levels ([`wide`]), then tone
+//! mapped for display ([`tonemap`]).
 
 pub mod composite;
 pub mod convolve;
 pub mod tonemap;
+pub mod wide;

@@ -17,8 +17,10 @@
 //! fraction ε = (1 − t)² π a² / A_T of the light (Parseval: the disc's field is −(1 − t) over its area)
 //! into the Airy pattern of its own radius (Born & Wolf, *Principles of Optics*, §8.5.2):
 //!
-//!   dε/dΩ = ε · (π a²/λ²) · [2 J₁(x)/x]²,   x = k a sin θ,   ∫ dΩ = ε (the 2-D Parseval of the disc),
+//!   dε/dΩ = ε · (π a²/λ²) · [2 J₁(x)/x]² cos θ,   x = k a sin θ,
 //!
+//! (cos θ: the direction cosines' element is cos θ dΩ, in which Parseval gives ∫ = ε; the pattern ends at
+//! 90°, and carries ε (1 − J₀(ka)² − J₁(ka)²) there),
 //! whose first zero is at sin θ = 0.61 λ/a: a 9 µm lens particle spreads its light over ±2.2°, a 2 µm one
 //! over ±10°. This is how van den Berg, Hagenouw & Coppens (2005, IOVS 46:2627, "The ciliary corona:
 //! physical model and simulation of the fine needles radiating from point light sources") model the
@@ -79,7 +81,8 @@ pub fn bessel_j0(x: f64) -> f64 {
         1.0 + y
             * (-2.249_999_7
                 + y * (1.265_620_8
-                    + y * (-0.316_386_6 + y * (0.044_447_9 + y * (-0.003_944_4 + y * 0.000_210_0)))))
+                    + y * (-0.316_386_6
+                        + y * (0.044_447_9 + y * (-0.003_944_4 + y * 0.000_210_0)))))
     } else {
         let y = 3.0 / ax;
         let f0 = 0.797_884_56
@@ -104,7 +107,8 @@ pub fn bessel_j1(x: f64) -> f64 {
         ax * (0.5
             + y * (-0.562_499_85
                 + y * (0.210_935_73
-                    + y * (-0.039_542_89 + y * (0.004_433_19 + y * (-0.000_317_61 + y * 0.000_011_09))))))
+                    + y * (-0.039_542_89
+                        + y * (0.004_433_19 + y * (-0.000_317_61 + y * 0.000_011_09))))))
     } else {
         let y = 3.0 / ax;
         let f1 = 0.797_884_56
@@ -140,11 +144,14 @@ pub fn airy_beyond(x: f64) -> f64 {
 }
 
 /// The oracle of one disc at one wavelength: dε/dΩ in sr⁻¹ of a disc of radius `a_mm` carrying the
-/// fraction `epsilon` of the light, at `theta_deg` and `nm`.
+/// fraction `epsilon` of the light, at `theta_deg` and `nm` (0 from 90° on).
 pub fn airy_density(epsilon: f64, a_mm: f64, nm: f64, theta_deg: f64) -> f64 {
     let lambda_mm = nm * 1e-6;
-    let x = std::f64::consts::TAU / lambda_mm * a_mm * theta_deg.to_radians().sin();
-    epsilon * std::f64::consts::PI * a_mm * a_mm / (lambda_mm * lambda_mm) * airy(x)
+    let t = theta_deg.to_radians();
+    let x = std::f64::consts::TAU / lambda_mm * a_mm * t.sin();
+    epsilon * std::f64::consts::PI * a_mm * a_mm / (lambda_mm * lambda_mm)
+        * airy(x)
+        * t.cos().max(0.0)
 }
 
 /// A log-spaced axis: value(j) = exp(ln_lo + j·step), j in 0..n.
@@ -260,6 +267,8 @@ pub struct WideModel {
     shell_sr: Vec<f64>,
     /// The taper (1 − τ) on the axis.
     outside: Vec<f64>,
+    /// The obliquity cos θ on the axis (0 from 90° on).
+    obliquity: Vec<f64>,
 }
 
 /// One frame's wide part and the near field's share.
@@ -307,10 +316,7 @@ impl WideModel {
         gsf: Gsf,
     ) -> Self {
         // The window of the shortest wavelength (the scaled and exact PSFs are zero beyond it).
-        let shortest = samples
-            .iter()
-            .map(|s| s.nm)
-            .fold(reference_nm, f64::min);
+        let shortest = samples.iter().map(|s| s.nm).fold(reference_nm, f64::min);
         let half_window_deg = (0.5 * n as f64 * shortest * 1e-6 / width_mm).to_degrees();
         let taper_deg = (0.75 * half_window_deg, 0.95 * half_window_deg);
         let axis = LogAxis::new(AXIS_MIN_DEG, AXIS_MAX_DEG, AXIS_SAMPLES);
@@ -360,6 +366,9 @@ impl WideModel {
             }
             ring
         });
+        let obliquity = (0..axis.n)
+            .map(|j| axis.value(j).to_radians().cos().max(0.0))
+            .collect();
         let outside = (0..axis.n)
             .map(|j| 1.0 - taper(axis.value(j), taper_deg))
             .collect();
@@ -373,6 +382,7 @@ impl WideModel {
             gsf,
             shell_sr,
             outside,
+            obliquity,
         }
     }
 
@@ -398,9 +408,9 @@ impl WideModel {
         if transmitted_mm2 <= 0.0 {
             return;
         }
-        for (a, scatter) in bin_by_radius(scatterers) {
+        for_each_bin(scatterers, |a, scatter| {
             self.add_disc(c, a, scatter / transmitted_mm2, whole, out);
-        }
+        });
         if pupil_radius_mm > 0.0 {
             self.add_disc(c, pupil_radius_mm, 1.0, whole, out);
         }
@@ -424,7 +434,7 @@ impl WideModel {
                 continue;
             }
             let u = a * self.axis.value(j).to_radians().sin();
-            *o += scale * self.u_axis.interpolate(&self.h[c], u);
+            *o += scale * self.u_axis.interpolate(&self.h[c], u) * self.obliquity[j];
         }
     }
 
@@ -478,7 +488,14 @@ impl WideModel {
         for c in 0..4 {
             let mut d = std::mem::take(&mut out.density[c]);
             d.resize(self.axis.n, 0.0);
-            self.structures(c, scatterers, pupil_radius_mm, transmitted_mm2, false, &mut d);
+            self.structures(
+                c,
+                scatterers,
+                pupil_radius_mm,
+                transmitted_mm2,
+                false,
+                &mut d,
+            );
             for (v, o) in d.iter_mut().zip(&self.outside) {
                 *v *= o;
             }
@@ -492,20 +509,33 @@ impl WideModel {
     }
 }
 
-/// The scatterers binned by radius (bins `BIN_RATIO` wide): per bin, the scatter-weighted mean radius
-/// and the summed (1 − t)² π a², in radius order.
-pub fn bin_by_radius(scatterers: &[Scatterer]) -> Vec<(f64, f64)> {
-    let mut bins: std::collections::BTreeMap<i64, (f64, f64)> = Default::default();
+/// Calls `f(radius, scatter)` once per run of consecutive scatterers in the same radius bin (bins
+/// [`BIN_RATIO`] wide), with the run's scatter-weighted mean radius and summed (1 − t)² π a². Sorted by
+/// radius, each bin is one run; unsorted input only makes more calls. Allocates nothing.
+pub fn for_each_bin(scatterers: &[Scatterer], mut f: impl FnMut(f64, f64)) {
+    let key = |s: &Scatterer| (s.radius_mm.ln() / BIN_RATIO.ln()).floor() as i64;
+    let mut run: Option<(i64, f64, f64)> = None;
     for s in scatterers {
         if s.radius_mm <= 0.0 || s.scatter_mm2 <= 0.0 {
             continue;
         }
-        let key = (s.radius_mm.ln() / BIN_RATIO.ln()).floor() as i64;
-        let e = bins.entry(key).or_insert((0.0, 0.0));
-        e.0 += s.radius_mm * s.scatter_mm2;
-        e.1 += s.scatter_mm2;
+        let k = key(s);
+        match &mut run {
+            Some((rk, ra, rs)) if *rk == k => {
+                *ra += s.radius_mm * s.scatter_mm2;
+                *rs += s.scatter_mm2;
+            }
+            _ => {
+                if let Some((_, ra, rs)) = run {
+                    f(ra / rs, rs);
+                }
+                run = Some((k, s.radius_mm * s.scatter_mm2, s.scatter_mm2));
+            }
+        }
     }
-    bins.into_values().map(|(ra, s)| (ra / s, s)).collect()
+    if let Some((_, ra, rs)) = run {
+        f(ra / rs, rs);
+    }
 }
 
 /// The azimuthal mean of a centred N × N plane (sample spacing `deg_per_px` degrees, values as fractions
@@ -551,7 +581,8 @@ pub fn tapered(plane: &[f32], n: usize, deg_per_px: f64, taper_deg: (f64, f64)) 
         .iter()
         .enumerate()
         .map(|(i, &v)| {
-            let d = ((((i / n) as f64 - c).powi(2) + ((i % n) as f64 - c).powi(2)).sqrt()) * deg_per_px;
+            let d =
+                ((((i / n) as f64 - c).powi(2) + ((i % n) as f64 - c).powi(2)).sqrt()) * deg_per_px;
             v * taper(d, taper_deg) as f32
         })
         .collect();

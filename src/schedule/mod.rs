@@ -85,7 +85,12 @@ pub fn build_schedule() -> Schedule {
             .run_if(resource_exists::<crate::psf::Optics>),
     );
     schedule.add_systems(
-        (compute_psf, integrate_spectrum, make_wide_fill, sum_wide_scatter)
+        (
+            compute_psf,
+            integrate_spectrum,
+            make_wide_fill,
+            sum_wide_scatter,
+        )
             .chain()
             .in_set(Stage::Psf)
             .run_if(resource_exists::<crate::psf::Optics>),

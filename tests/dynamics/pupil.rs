@@ -86,7 +86,10 @@ fn the_reflex_waits_one_latency_then_constricts_no_faster_than_its_bound() {
     let mut config = Config::default();
     config.pupil.hippus = false;
     config.adaptation.constrict_time_s = 0.01;
-    let (latency, bound) = (config.adaptation.latency_s, config.pupil.max_constriction_mm_s);
+    let (latency, bound) = (
+        config.adaptation.latency_s,
+        config.pupil.max_constriction_mm_s,
+    );
     assert_eq!((latency, bound), (0.25, 5.5));
     let fps = 200.0;
     let mut world = bare_world(fps, 1, 0.001);
@@ -111,7 +114,10 @@ fn the_reflex_waits_one_latency_then_constricts_no_faster_than_its_bound() {
     let steps: Vec<f64> = diameters.windows(2).map(|w| (w[0] - w[1]) * fps).collect();
     let fastest = steps.iter().cloned().fold(0.0, f64::max);
     assert!(fastest <= bound + 1e-9, "constricted at {fastest} mm/s");
-    assert!(fastest > 0.99 * bound, "never reached the bound: {fastest} mm/s");
+    assert!(
+        fastest > 0.99 * bound,
+        "never reached the bound: {fastest} mm/s"
+    );
     // And it ends at the bright field's diameter.
     let end = *diameters.last().unwrap();
     let target = mean_diameter_mm(config.pupil.model, 1e5);

@@ -103,7 +103,14 @@ pub struct FftConvolver {
 impl FftConvolver {
     /// Plans for `channels` planes of w × h and kernels up to k × k.
     pub fn new(w: usize, h: usize, k: usize, channels: usize) -> Self {
-        let (pw, ph) = (smooth_size(w + k - 1), smooth_size(h + k - 1));
+        Self::new_rect(w, h, (k, k), channels)
+    }
+
+    /// Plans for `channels` planes of w × h and kernels up to kw × kh (`kernel` = (kw, kh)).
+    pub fn new_rect(w: usize, h: usize, kernel: (usize, usize), channels: usize) -> Self {
+        let (kw, kh) = kernel;
+        let k = kw.max(kh);
+        let (pw, ph) = (smooth_size(w + kw - 1), smooth_size(h + kh - 1));
         let plans = Plans2d::new(pw, ph);
         let half = pw / 2 + 1;
         let zero = Complex32::new(0.0, 0.0);
@@ -136,19 +143,31 @@ impl FftConvolver {
         k: usize,
         out: [&mut [f32]; 3],
     ) {
-        assert!(
-            k <= self.k && k % 2 == 1,
-            "kernel side {k} must be odd and at most {}",
-            self.k
-        );
+        self.convolve_rect(images, kernels, (k, k), out);
+    }
+
+    /// As [`FftConvolver::convolve`] with kernels of kw × kh (`kernel`; both odd, centred, row-major),
+    /// which the padded plane must hold.
+    pub fn convolve_rect(
+        &mut self,
+        images: [&[f32]; 3],
+        kernels: [&[f32]; 3],
+        kernel: (usize, usize),
+        out: [&mut [f32]; 3],
+    ) {
+        let (kw, kh) = kernel;
         let (w, h, (pw, ph)) = (self.w, self.h, self.padded);
+        assert!(
+            kw % 2 == 1 && kh % 2 == 1 && w + kw - 1 <= pw && h + kh - 1 <= ph,
+            "kernel {kw}x{kh} must be odd and fit the padded {pw}x{ph}"
+        );
         let Plans2d {
             r2c,
             c2r,
             col_fwd,
             col_inv,
         } = &self.plans;
-        let r = k / 2;
+        let (rx, ry) = (kw / 2, kh / 2);
         let half = pw / 2 + 1;
         // 2-D forward transform of a zero-padded sw × sh plane into `columns` (transposed: half × ph).
         let forward = |ch: &mut Channel, src: &[f32], sw: usize, sh: usize, kernel: bool| {
@@ -179,19 +198,19 @@ impl FftConvolver {
             .zip(out)
             .for_each(|(((ch, image), kernel), out)| {
                 forward(ch, image, w, h, false);
-                forward(ch, kernel, k, k, true);
+                forward(ch, kernel, kw, kh, true);
                 for (s, kk) in ch.columns.iter_mut().zip(&ch.kernel_columns) {
                     *s *= kk;
                 }
                 // Inverse: the batched column pass, transpose back, then rows back to real; the kernel centre
-                // (r, r) shifts the result.
+                // (rx, ry) shifts the result.
                 col_inv.process_with_scratch(&mut ch.columns, &mut ch.scratch_col);
                 transpose::transpose(&ch.columns, &mut ch.rows, ph, half);
                 let norm = 1.0 / (pw * ph) as f32;
                 for y in 0..h {
-                    let row = &mut ch.rows[(y + r) * half..(y + r + 1) * half];
+                    let row = &mut ch.rows[(y + ry) * half..(y + ry + 1) * half];
                     inverse_row(c2r.as_ref(), row, &mut ch.real, &mut ch.scratch_c2r);
-                    for (o, v) in out[y * w..(y + 1) * w].iter_mut().zip(&ch.real[r..r + w]) {
+                    for (o, v) in out[y * w..(y + 1) * w].iter_mut().zip(&ch.real[rx..rx + w]) {
                         *o = v * norm;
                     }
                 }

@@ -1,0 +1,354 @@
+//! The wide part of the composite kernel, convolved on two coarser levels of the frame.
+//!
+//! The wide part W_c(θ) (see [`crate::psf::wide`]) reaches the whole frame, so a full-resolution kernel
+//! would be as large as the frame; but it is smooth on the scale of its angle from the source, so it is
+//! split by a partition of unity into an inner part (up to [`INNER_DEG`], at least [`INNER_PX`] coarse
+//! pixels of level 1, a factor f₁ coarser than the image) and an outer part over the whole frame (level
+//! 2, 4 f₁ coarser), the split a cos² ramp between 0.6 and 0.9 of the inner radius. On each level the bright source is summed
+//! over f × f blocks (so a coarse pixel holds the light of its block), convolved with that level's
+//! kernel (each pixel the light W·Ω of its footprint), and spread back by bilinear interpolation divided
+//! by f² (which keeps the sum away from the frame's edges). The near field stays at full resolution.
+//!
+//! Geometry: an image pixel at distance d pixels from the source sees the angle θ = atan(d·t) with
+//! t = 2 tan(φ/2)/H (a rectilinear frame of vertical field φ), and subtends Ω = t² cos³θ sr: exact for a
+//! source at the frame's centre, the shift-invariant approximation elsewhere. `glare.scale` s stretches
+//! the pattern: W(θ/s)/s². Each kernel pixel is sampled on an s × s grid of points (96 × 96 at the centre),
+//! each point's Ω shared between the two axis samples around its θ; the taps are made once, and each
+//! frame's kernel is Σ taps · W, so a frame costs a few multiply-adds per kernel pixel.
+
+use rayon::prelude::*;
+
+use crate::glare::convolve::{Convolver, FftConvolver};
+use crate::psf::wide::{LogAxis, taper};
+
+/// Smallest radius of level 1's kernel in its own pixels.
+pub const INNER_PX: usize = 24;
+/// Smallest angle level 1 reaches, degrees (physical, before `glare.scale`): the halo ring (about 4°) and
+/// its spectral spread stay on level 1, whose pixels resolve it.
+pub const INNER_DEG: f64 = 8.0;
+/// Level 2 is this much coarser than level 1.
+pub const OUTER_RATIO: usize = 4;
+
+/// Which part of W a level carries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Part {
+    /// The inner part: the partition's weight.
+    Inner,
+    /// The outer part: one minus it.
+    Outer,
+}
+
+/// Per kernel pixel, the axis samples and weights (sr) that make its value from W.
+#[derive(Clone, Debug, Default)]
+struct Taps {
+    /// Per kernel pixel, the start of its taps (len = pixels + 1).
+    starts: Vec<u32>,
+    /// (axis index, weight in sr).
+    taps: Vec<(u32, f32)>,
+}
+
+/// The angle geometry of the frame: tangent per image pixel and the pattern's scale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameGeometry {
+    /// tan of one image pixel's angle at the centre.
+    pub tan_per_px: f64,
+    /// `glare.scale`.
+    pub scale: f64,
+}
+
+impl Taps {
+    /// Taps of a kw × kh kernel of a level `factor` times coarser than the image.
+    fn new(
+        axis: &LogAxis,
+        geometry: FrameGeometry,
+        factor: usize,
+        (kw, kh): (usize, usize),
+        part: Part,
+        inner_fine_px: f64,
+    ) -> Self {
+        let (rx, ry) = ((kw / 2) as f64, (kh / 2) as f64);
+        let f = factor as f64;
+        let split = (0.6 * inner_fine_px, 0.9 * inner_fine_px);
+        let pixels: Vec<Vec<(u32, f32)>> = (0..kw * kh)
+            .into_par_iter()
+            .map(|p| {
+                let (dx, dy) = ((p % kw) as f64 - rx, (p / kw) as f64 - ry);
+                let r = (dx * dx + dy * dy).sqrt();
+                // The fill starts with a step at 0.1° (CIE 180's range), often inside the central
+                // pixels: those are sampled finely.
+                let s = if r < 2.0 {
+                    96
+                } else if r < 6.0 {
+                    8
+                } else if r < 16.0 {
+                    4
+                } else {
+                    2
+                };
+                let mut taps: Vec<(u32, f64)> = Vec::with_capacity(2 * s * s);
+                for a in 0..s {
+                    for b in 0..s {
+                        let sx = dx + (b as f64 + 0.5) / s as f64 - 0.5;
+                        let sy = dy + (a as f64 + 0.5) / s as f64 - 0.5;
+                        let d = f * (sx * sx + sy * sy).sqrt();
+                        let w_part = match part {
+                            Part::Inner => taper(d, split),
+                            Part::Outer => 1.0 - taper(d, split),
+                        };
+                        if w_part <= 0.0 {
+                            continue;
+                        }
+                        let theta_img = (d * geometry.tan_per_px).atan();
+                        let cos = theta_img.cos();
+                        let omega = (f * geometry.tan_per_px / s as f64).powi(2) * cos * cos * cos
+                            / (geometry.scale * geometry.scale);
+                        let theta = theta_img.to_degrees() / geometry.scale;
+                        let x = (theta.max(1e-300).ln() - axis.ln_lo) / axis.step;
+                        if x < 0.0 || x > (axis.n - 1) as f64 {
+                            continue;
+                        }
+                        let j = (x.floor() as usize).min(axis.n - 2);
+                        let fr = x - j as f64;
+                        taps.push((j as u32, w_part * omega * (1.0 - fr)));
+                        taps.push((j as u32 + 1, w_part * omega * fr));
+                    }
+                }
+                taps.sort_by_key(|t| t.0);
+                let mut merged: Vec<(u32, f32)> = Vec::new();
+                for (j, w) in taps {
+                    match merged.last_mut() {
+                        Some(last) if last.0 == j => last.1 += w as f32,
+                        _ => merged.push((j, w as f32)),
+                    }
+                }
+                merged
+            })
+            .collect();
+        let mut starts = Vec::with_capacity(pixels.len() + 1);
+        let mut taps = Vec::new();
+        starts.push(0);
+        for p in pixels {
+            taps.extend(p);
+            starts.push(taps.len() as u32);
+        }
+        Self { starts, taps }
+    }
+
+    /// The three channels' kernels from W (their densities on the axis), in one parallel pass.
+    fn kernels(&self, density: [&[f64]; 3], out: &mut [Vec<f32>; 3]) {
+        let [k0, k1, k2] = out;
+        k0.par_iter_mut()
+            .zip(k1.par_iter_mut())
+            .zip(k2.par_iter_mut())
+            .enumerate()
+            .for_each(|(p, ((o0, o1), o2))| {
+                let (a, b) = (self.starts[p] as usize, self.starts[p + 1] as usize);
+                let mut v = [0f32; 3];
+                for &(j, w) in &self.taps[a..b] {
+                    for (v, d) in v.iter_mut().zip(density) {
+                        *v += d[j as usize] as f32 * w;
+                    }
+                }
+                (*o0, *o1, *o2) = (v[0], v[1], v[2]);
+            });
+    }
+}
+
+/// One coarse level: its factor, size, kernel and buffers.
+pub struct WideLevel {
+    /// Image pixels per coarse pixel.
+    pub factor: usize,
+    /// Coarse width and height.
+    pub size: (usize, usize),
+    /// Kernel width and height.
+    pub kernel_size: (usize, usize),
+    taps: Taps,
+    convolver: LevelConvolver,
+    kernels: [Vec<f32>; 3],
+    image: [Vec<f32>; 3],
+    out: [Vec<f32>; 3],
+    /// Per image column, its two coarse columns and the weight of the second (for [`upsample_add`]).
+    columns: Vec<(usize, usize, f32)>,
+}
+
+enum LevelConvolver {
+    Square(Convolver),
+    Rect(FftConvolver),
+}
+
+impl WideLevel {
+    /// This level's kernels for the frame's wide densities (R, G, B on the axis).
+    pub fn kernels(&mut self, density: [&[f64]; 3]) {
+        self.taps.kernels(density, &mut self.kernels);
+    }
+
+    /// The kernel of channel `c` (after [`WideLevel::kernels`]).
+    pub fn kernel(&self, c: usize) -> &[f32] {
+        &self.kernels[c]
+    }
+}
+
+/// The two levels of the wide part for frames of fw × fh (margin included).
+pub struct WideLevels {
+    /// Level 1 (inner) and level 2 (outer).
+    pub levels: Vec<WideLevel>,
+}
+
+impl WideLevels {
+    /// Plans the levels: level 1 `factor1` times coarser than the image (its pixel a third of the near
+    /// field's taper start, at least 1), level 2 [`OUTER_RATIO`] times coarser still.
+    pub fn new(
+        fw: usize,
+        fh: usize,
+        axis: &LogAxis,
+        geometry: FrameGeometry,
+        factor1: usize,
+    ) -> Self {
+        let f1 = factor1.max(1);
+        let f2 = f1 * OUTER_RATIO;
+        let inner_deg_px =
+            (INNER_DEG * geometry.scale).min(80.0).to_radians().tan() / geometry.tan_per_px;
+        let inner_px = INNER_PX.max((inner_deg_px / f1 as f64).ceil() as usize);
+        let inner_fine_px = (inner_px * f1) as f64;
+        let mut levels = Vec::new();
+        for (factor, part) in [(f1, Part::Inner), (f2, Part::Outer)] {
+            let size = (fw.div_ceil(factor), fh.div_ceil(factor));
+            let kernel_size = match part {
+                Part::Inner => (2 * inner_px + 1, 2 * inner_px + 1),
+                Part::Outer => (2 * size.0 - 1, 2 * size.1 - 1),
+            };
+            let taps = Taps::new(axis, geometry, factor, kernel_size, part, inner_fine_px);
+            let convolver = match part {
+                Part::Inner => {
+                    LevelConvolver::Square(Convolver::new(size.0, size.1, kernel_size.0))
+                }
+                Part::Outer => {
+                    LevelConvolver::Rect(FftConvolver::new_rect(size.0, size.1, kernel_size, 3))
+                }
+            };
+            let plane = |len: usize| [vec![0f32; len], vec![0f32; len], vec![0f32; len]];
+            levels.push(WideLevel {
+                factor,
+                size,
+                kernel_size,
+                taps,
+                convolver,
+                kernels: plane(kernel_size.0 * kernel_size.1),
+                image: plane(size.0 * size.1),
+                out: plane(size.0 * size.1),
+                columns: (0..fw).map(|x| bilinear_at(x, size.0, factor)).collect(),
+            });
+        }
+        Self { levels }
+    }
+
+    /// Adds the wide part's convolution of the fw × fh planes `bright` into `convolved`, for the frame's
+    /// densities (R, G, B on the axis).
+    pub fn convolve_add(
+        &mut self,
+        density: [&[f64]; 3],
+        bright: [&[f32]; 3],
+        fw: usize,
+        convolved: [&mut [f32]; 3],
+    ) {
+        let [c0, c1, c2] = convolved;
+        let mut convolved = [c0, c1, c2];
+        for level in &mut self.levels {
+            level.kernels(density);
+            let (cw, ch) = level.size;
+            let f = level.factor;
+            downsample(bright, fw, f, &mut level.image, cw, ch);
+            let [i0, i1, i2] = &level.image;
+            let [k0, k1, k2] = &level.kernels;
+            let [o0, o1, o2] = &mut level.out;
+            match &mut level.convolver {
+                LevelConvolver::Square(c) => c.convolve(
+                    [i0, i1, i2],
+                    [k0, k1, k2],
+                    level.kernel_size.0,
+                    [o0, o1, o2],
+                ),
+                LevelConvolver::Rect(c) => {
+                    c.convolve_rect([i0, i1, i2], [k0, k1, k2], level.kernel_size, [o0, o1, o2])
+                }
+            }
+            let [d0, d1, d2] = &mut convolved;
+            upsample_add(&level.out, (cw, ch), f, &level.columns, [d0, d1, d2], fw);
+        }
+    }
+}
+
+/// Sums f × f blocks of the three fw-wide planes `src` into the cw × ch planes `dst` (partial blocks at
+/// the edges), coarse rows in parallel.
+pub fn downsample(
+    src: [&[f32]; 3],
+    fw: usize,
+    f: usize,
+    dst: &mut [Vec<f32>; 3],
+    cw: usize,
+    ch: usize,
+) {
+    let fh = src[0].len() / fw;
+    let [d0, d1, d2] = dst;
+    d0.par_chunks_mut(cw)
+        .zip(d1.par_chunks_mut(cw))
+        .zip(d2.par_chunks_mut(cw))
+        .enumerate()
+        .for_each(|(cy, ((r0, r1), r2))| {
+            debug_assert!(cy < ch);
+            for (row, src) in [r0, r1, r2].into_iter().zip(src) {
+                row.fill(0.0);
+                for y in cy * f..((cy + 1) * f).min(fh) {
+                    let line = &src[y * fw..(y + 1) * fw];
+                    for (cx, o) in row.iter_mut().enumerate() {
+                        let x0 = cx * f;
+                        if x0 < fw {
+                            *o += line[x0..(x0 + f).min(fw)].iter().sum::<f32>();
+                        }
+                    }
+                }
+            }
+        });
+}
+
+/// The two coarse samples around image position `p` (coarse centres at f·(i + ½)) on an axis of `n`
+/// coarse samples, and the weight of the second; clamped at the edges.
+pub fn bilinear_at(p: usize, n: usize, f: usize) -> (usize, usize, f32) {
+    let x = ((p as f64 + 0.5) / f as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+    let i = (x.floor() as usize).min(n.saturating_sub(2));
+    let fr = if n > 1 { (x - i as f64) as f32 } else { 0.0 };
+    (i, (i + 1).min(n - 1), fr)
+}
+
+/// Adds the bilinear interpolation of the three cw × ch planes `coarse` (`size`; its pixel centres at
+/// f·(i + ½) image pixels), divided by f², to every pixel of the fw-wide planes `dst`, with the image
+/// columns' samples `columns` from [`bilinear_at`].
+pub fn upsample_add(
+    coarse: &[Vec<f32>; 3],
+    (cw, ch): (usize, usize),
+    f: usize,
+    columns: &[(usize, usize, f32)],
+    dst: [&mut [f32]; 3],
+    fw: usize,
+) {
+    let inv = 1.0 / (f * f) as f32;
+    let [d0, d1, d2] = dst;
+    d0.par_chunks_mut(fw)
+        .zip(d1.par_chunks_mut(fw))
+        .zip(d2.par_chunks_mut(fw))
+        .enumerate()
+        .for_each(|(y, ((a, b), c))| {
+            let (i0, i1, fy) = bilinear_at(y, ch, f);
+            for (row, coarse) in [a, b, c].into_iter().zip(coarse) {
+                let (r0, r1) = (
+                    &coarse[i0 * cw..(i0 + 1) * cw],
+                    &coarse[i1 * cw..(i1 + 1) * cw],
+                );
+                for (o, &(j0, j1, fx)) in row.iter_mut().zip(columns) {
+                    let top = r0[j0] * (1.0 - fx) + r0[j1] * fx;
+                    let bottom = r1[j0] * (1.0 - fx) + r1[j1] * fx;
+                    *o += (top * (1.0 - fy) + bottom * fy) * inv;
+                }
+            }
+        });
+}

@@ -1,0 +1,341 @@
+//! The wide part of the PSF (beyond the grid's window) against analytic answers and oracles: Bessel
+//! functions against their integral, a disc's Airy pattern and its energy, the halo's radius and colour,
+//! the CIE calibration, the composite against a direct evaluation of the same kernel, and brightness.
+
+mod common;
+
+use common::{clear_pupil, optics_sim};
+use eyeglare::Config;
+use eyeglare::config::Brightness;
+use eyeglare::export::glare_series::composite_for;
+use eyeglare::glare::composite::{Composite, SourceFrame};
+use eyeglare::psf::wide::{
+    Scatterer, WideModel, airy, airy_beyond, airy_density, bessel_j0, bessel_j1, channel_weights,
+};
+use eyeglare::psf::{Optics, WidePsf};
+use eyeglare::util::image::HdrImage;
+
+/// Jₙ(x) = (1/π) ∫₀^π cos(nτ − x sin τ) dτ, by Simpson's rule on 4000 intervals.
+fn bessel_integral(n: f64, x: f64) -> f64 {
+    let m = 4000;
+    let h = std::f64::consts::PI / m as f64;
+    let f = |t: f64| (n * t - x * t.sin()).cos();
+    let mut s = f(0.0) + f(std::f64::consts::PI);
+    for k in 1..m {
+        s += if k % 2 == 1 { 4.0 } else { 2.0 } * f(k as f64 * h);
+    }
+    s * h / 3.0 / std::f64::consts::PI
+}
+
+#[test]
+fn bessel_functions_match_their_integral_representation() {
+    for i in 0..400 {
+        let x = 0.05 * i as f64 * (1.0 + 0.01 * i as f64);
+        let (j0, j1) = (bessel_integral(0.0, x), bessel_integral(1.0, x));
+        assert!(
+            (bessel_j0(x) - j0).abs() < 2e-7,
+            "J0({x}) {} vs {j0}",
+            bessel_j0(x)
+        );
+        assert!(
+            (bessel_j1(x) - j1).abs() < 2e-7,
+            "J1({x}) {} vs {j1}",
+            bessel_j1(x)
+        );
+    }
+    // The Airy pattern's first zero at x = 3.8317 and the encircled energy's limits.
+    assert!(airy(3.8317).abs() < 1e-8 && (airy(0.0) - 1.0).abs() < 1e-12);
+    assert!((airy_beyond(0.0) - 1.0).abs() < 1e-7 && airy_beyond(300.0) < 0.003);
+}
+
+fn model(config: &Config) -> WideModel {
+    let sim = optics_sim(config, false);
+    sim.world.resource::<WidePsf>().model.clone().unwrap()
+}
+
+#[test]
+fn a_discs_pattern_beyond_the_window_is_its_airy_pattern_with_its_energy() {
+    // One 9 µm disc of transmittance 0.2 in a pupil of 7 mm² transmitted area, alone (no halo, no pupil
+    // rim: the rim is added when the pupil radius is > 0, so pass 0).
+    let mut config = clear_pupil(3.0, 256, 10.0);
+    config.lens.halo_efficiency = 0.0;
+    let m = model(&config);
+    let sim = optics_sim(&config, false);
+    let optics = sim.world.resource::<Optics>();
+    let weights = channel_weights(&optics.samples, optics.xyz_to_rgb);
+    let disc = Scatterer::disc(0.009, 0.2);
+    let eps = disc.scatter_mm2 / 7.0;
+    let mut d = vec![0.0; m.axis.n];
+    for c in [0usize, 2, 3] {
+        m.structures(c, &[disc], 0.0, 7.0, true, &mut d);
+        // Against the per-wavelength formula, summed with the channel's weights.
+        for theta in [0.3, 1.0, 2.0, 2.5, 4.0, 8.0, 20.0] {
+            let oracle: f64 = optics
+                .samples
+                .iter()
+                .zip(&weights[c])
+                .map(|(s, w)| w * airy_density(eps, 0.009, s.nm, theta))
+                .sum();
+            let fast = m.axis.interpolate(&d, theta);
+            let tol = 0.01 * oracle.abs() + 1e-9 * eps;
+            assert!(
+                (fast - oracle).abs() <= tol,
+                "channel {c}, {theta}°: {fast:.6e} against {oracle:.6e}"
+            );
+        }
+        // Its energy over the forward hemisphere: ε (1 − J0(ka)² − J1(ka)²), per wavelength.
+        let expected: f64 = optics
+            .samples
+            .iter()
+            .zip(&weights[c])
+            .map(|(s, w)| {
+                let x = std::f64::consts::TAU / (s.nm * 1e-6) * 0.009;
+                w * eps * (1.0 - airy_beyond(x))
+            })
+            .sum();
+        let energy = m.integrate(&d);
+        assert!(
+            (energy - expected).abs() < 2e-3 * expected,
+            "channel {c}: energy {energy:.6e} against {expected:.6e}"
+        );
+    }
+}
+
+#[test]
+fn the_halo_is_a_ring_at_simpsons_radius_red_outside_blue() {
+    let config = Config::default();
+    let m = model(&config);
+    let mut profile = vec![0.0; m.axis.n];
+    let mut peaks = Vec::new();
+    for c in [0usize, 2] {
+        // The halo alone: no scatterers, a 6 mm pupil (whose rim pattern is negligible at 2–6°).
+        m.structures(c, &[], 3.0, 28.27, true, &mut profile);
+        let (j, _) = (0..m.axis.n)
+            .filter(|&j| (2.0..7.0).contains(&m.axis.value(j)))
+            .map(|j| (j, profile[j]))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        peaks.push(m.axis.value(j));
+    }
+    let (red, blue) = (peaks[0], peaks[1]);
+    // Simpson 1953: the red ring at about 4°; ± 15 %.
+    assert!((red - 4.0).abs() <= 0.6, "red ring at {red:.2}°");
+    assert!(
+        red > blue * 1.1,
+        "red {red:.2}° is not outside blue {blue:.2}°"
+    );
+}
+
+#[test]
+fn the_default_eye_matches_cie_180_at_25_and_70_years() {
+    for age in [25.0, 70.0] {
+        let mut config = Config::default();
+        config.eye.age_years = age;
+        let cal = eyeglare::app::scatter::calibrate(&config, 2.0).unwrap();
+        for (theta, factor) in [
+            (0.3, 1.5),
+            (0.5, 1.5),
+            (1.0, 1.3),
+            (2.0, 1.3),
+            (5.0, 1.3),
+            (10.0, 1.3),
+            (20.0, 1.3),
+            (30.0, 1.3),
+        ] {
+            let ratio = cal.at(theta) / cal.axis.interpolate(&cal.cie, theta);
+            assert!(
+                ratio <= factor && ratio >= 1.0 / factor,
+                "age {age}, {theta}°: composite / CIE = {ratio:.3}"
+            );
+        }
+        for theta in [1.0, 3.0, 10.0] {
+            let (e, g) = (cal.energy_beyond(theta), cal.cie_beyond(theta));
+            assert!(
+                (e - g).abs() <= 0.1 * g,
+                "age {age}: energy beyond {theta}° {e:.4} against CIE {g:.4}"
+            );
+        }
+    }
+}
+
+/// A small default eye composited over a `w` × `h` frame at `vfov` with one source of `power` in the
+/// middle; returns the world after `frames` frames.
+fn composite_world(
+    config: &Config,
+    w: usize,
+    h: usize,
+    vfov: f64,
+    frames: usize,
+) -> eyeglare::Simulation {
+    let mut sim = eyeglare::Simulation::new(config);
+    eyeglare::psf::insert_optics(&mut sim.world, config, false).unwrap();
+    let mut image = HdrImage::new(w, h);
+    image.rgb[(h / 2) * w + w / 2] = [1e6, 1e6, 1e6];
+    sim.world.insert_resource(SourceFrame { image, margin: 0 });
+    let composite = composite_for(&mut sim.world, w, h, vfov, &config.glare, false);
+    sim.world.insert_resource(composite);
+    for _ in 0..frames {
+        sim.step();
+    }
+    sim
+}
+
+#[test]
+fn the_composite_equals_a_direct_evaluation_of_its_kernel() {
+    // The oracle: the same composite kernel evaluated at full resolution, pixel by pixel (the near
+    // kernel as the stage made it, plus W(θ)·Ω integrated over each pixel on 6 × 6 points, 120 × 120 at
+    // the centre), placed at
+    // the source. The pyramid must give the same light within the frame to 1e-3 and the same ring
+    // profile within 15 % wherever the wide part dominates.
+    let mut config = Config::default();
+    config.aperture.grid = 256;
+    config.glare.brightness = Brightness::Normalised;
+    let (w, h, vfov) = (480usize, 320usize, 60.0);
+    let sim = composite_world(&config, w, h, vfov, 2);
+    let composite = sim.world.resource::<Composite>();
+    let wide = sim.world.resource::<WidePsf>();
+    let model = wide.model.as_ref().unwrap();
+    let (cx, cy) = (w / 2, h / 2);
+    let tan_px = composite.image_deg_per_px.to_radians().tan();
+    let k = 2 * composite.r + 1;
+    for c in 0..3 {
+        let mut oracle = vec![0f64; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let mut v = 0.0;
+                let near_centre = x.abs_diff(cx) < 3 && y.abs_diff(cy) < 3;
+                let s = if near_centre { 120 } else { 6 };
+                for a in 0..s {
+                    for b in 0..s {
+                        let dx = x as f64 - cx as f64 + (b as f64 + 0.5) / s as f64 - 0.5;
+                        let dy = y as f64 - cy as f64 + (a as f64 + 0.5) / s as f64 - 0.5;
+                        let t = ((dx * dx + dy * dy).sqrt() * tan_px).atan();
+                        let omega = (tan_px / s as f64).powi(2) * t.cos().powi(3);
+                        v += model
+                            .axis
+                            .interpolate(&wide.frame.density[c], t.to_degrees())
+                            * omega;
+                    }
+                }
+                let (kx, ky) = (
+                    x as isize - cx as isize + composite.r as isize,
+                    y as isize - cy as isize + composite.r as isize,
+                );
+                if kx >= 0 && ky >= 0 && (kx as usize) < k && (ky as usize) < k {
+                    v += f64::from(composite.kernels[c][ky as usize * k + kx as usize]);
+                }
+                oracle[y * w + x] = v * 1e6;
+            }
+        }
+        let out: Vec<f64> = composite
+            .output
+            .rgb
+            .iter()
+            .map(|p| f64::from(p[c]))
+            .collect();
+        let (so, sf): (f64, f64) = (oracle.iter().sum(), out.iter().sum());
+        assert!(
+            (so - sf).abs() <= 1e-3 * so,
+            "channel {c}: pyramid {sf:.6e} against direct {so:.6e}"
+        );
+        // Ring means from 3° out.
+        for r_deg in [3.0, 6.0, 12.0, 20.0] {
+            let r = (r_deg as f64).to_radians().tan() / tan_px;
+            let ring = |img: &[f64]| {
+                let mut sum = 0.0;
+                for i in 0..360 {
+                    let a = (i as f64).to_radians();
+                    let (x, y) = (cx as f64 + r * a.cos(), cy as f64 + r * a.sin());
+                    sum += img[y.round() as usize * w + x.round() as usize];
+                }
+                sum / 360.0
+            };
+            let (ro, rf) = (ring(&oracle), ring(&out));
+            assert!(
+                (rf - ro).abs() <= 0.15 * ro,
+                "channel {c}, {r_deg}°: pyramid {rf:.4e} against direct {ro:.4e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn retinal_brightness_follows_the_lids_and_a_blink_fades() {
+    let base = |upper: f64| {
+        let mut c = Config::default();
+        c.aperture.grid = 128;
+        c.pupil.diameter_mm = Some(6.0);
+        c.lids.blink_rate_per_min = 0.0;
+        c.lids.squint_rate_per_min = 0.0;
+        c.lids.open_upper_mm = upper;
+        c
+    };
+    let mean = |sim: &eyeglare::Simulation| {
+        let c = sim.world.resource::<Composite>();
+        let s: f64 = c.output.rgb.iter().map(|p| f64::from(p[1])).sum();
+        (
+            s / c.output.rgb.len() as f64,
+            c.gain,
+            sim.world.resource::<eyeglare::psf::Psf>().transmitted_mm2,
+        )
+    };
+    // A flat field, so that nothing leaves the frame.
+    let flat = |config: &Config| {
+        let mut sim = eyeglare::Simulation::new(config);
+        eyeglare::psf::insert_optics(&mut sim.world, config, false).unwrap();
+        let mut image = HdrImage::new(96, 64);
+        image.rgb.iter_mut().for_each(|p| *p = [10.0; 3]);
+        sim.world.insert_resource(SourceFrame { image, margin: 0 });
+        let composite = composite_for(&mut sim.world, 96, 64, 20.0, &config.glare, false);
+        sim.world.insert_resource(composite);
+        sim.step();
+        sim
+    };
+    let (open_mean, open_gain, open_t) = mean(&flat(&base(4.6)));
+    let (squint_mean, squint_gain, squint_t) = mean(&flat(&base(1.0)));
+    assert!((open_gain - open_t / (0.25 * std::f64::consts::PI * 36.0)).abs() < 1e-12);
+    assert!(
+        squint_t < 0.8 * open_t,
+        "the squint covers {squint_t} of {open_t} mm²"
+    );
+    let ratio = squint_mean / open_mean;
+    assert!(
+        (ratio - squint_gain / open_gain).abs() < 0.02 * ratio,
+        "the squint dims the image by {ratio:.4}, the light by {:.4}",
+        squint_gain / open_gain
+    );
+    // Normalised: the squint no longer dims it.
+    let mut n_open = base(4.6);
+    n_open.glare.brightness = Brightness::Normalised;
+    let mut n_squint = base(1.0);
+    n_squint.glare.brightness = Brightness::Normalised;
+    let (a, _, _) = mean(&flat(&n_open));
+    let (b, _, _) = mean(&flat(&n_squint));
+    assert!((a - b).abs() < 0.02 * a, "normalised: {a} against {b}");
+    // A blink fades out and back: frequent blinks at 100 fps, the gain passes between 0.05 and 0.95.
+    let mut blink = base(4.6);
+    blink.lids.blink_rate_per_min = 120.0;
+    blink.run.fps = 100.0;
+    let mut sim = eyeglare::Simulation::new(&blink);
+    eyeglare::psf::insert_optics(&mut sim.world, &blink, false).unwrap();
+    let mut image = HdrImage::new(32, 24);
+    image.rgb.iter_mut().for_each(|p| *p = [10.0; 3]);
+    sim.world.insert_resource(SourceFrame { image, margin: 0 });
+    let composite = composite_for(&mut sim.world, 32, 24, 20.0, &blink.glare, false);
+    sim.world.insert_resource(composite);
+    let mut gains = Vec::new();
+    for _ in 0..300 {
+        sim.step();
+        gains.push(sim.world.resource::<Composite>().gain);
+    }
+    let between = gains
+        .iter()
+        .filter(|&&g| g > 0.05 && g < 0.95 * open_gain)
+        .count();
+    let closed = gains.iter().filter(|&&g| g < 0.05 * open_gain).count();
+    assert!(
+        between >= 4,
+        "a blink's fade has {between} intermediate frames: {gains:?}"
+    );
+    assert!(closed >= 1, "no frame was (nearly) closed: {gains:?}");
+}
