@@ -39,5 +39,22 @@ fn glare_frame(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group! { name = benches; config = support::criterion(); targets = psf_frame, glare_frame }
+/// The same frames with the near field alone (`optics.wide_scatter = false`): the wide part's cost is
+/// the difference, measured side by side in one run.
+fn glare_frame_near_only(c: &mut Criterion) {
+    let mut group = c.benchmark_group("glare_frame_near_only");
+    let mut config = eyeglare::Config::default();
+    config.optics.wide_scatter = false;
+    let pool = support::pool(2);
+    for &(w, h) in support::images() {
+        let mut sim = support::frame_world_with(w, h, &config);
+        let id = BenchmarkId::new("2t", format!("{w}x{h}"));
+        group.bench_function(id, |b| {
+            b.iter(|| pool.install(|| std::hint::black_box(sim.step().pupil_mm)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group! { name = benches; config = support::criterion(); targets = psf_frame, glare_frame, glare_frame_near_only }
 criterion_main!(benches);

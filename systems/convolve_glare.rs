@@ -86,16 +86,20 @@ pub fn convolve_glare(
     let [o0, o1, o2] = convolved;
     let [k0, k1, k2] = kernels;
     convolver.convolve([b0, b1, b2], [k0, k1, k2], k, [o0, o1, o2]);
-    if let (Some(levels), Some(frame)) = (wide.as_mut(), wide_frame) {
-        let [d0, d1, d2, _] = &frame.density;
-        levels.convolve_add([d0, d1, d2], [b0, b1, b2], fw, [o0, o1, o2]);
-    }
+    let levels = match (wide.as_mut(), wide_frame) {
+        (Some(levels), Some(frame)) => {
+            let [d0, d1, d2, _] = &frame.density;
+            levels.convolve([d0, d1, d2], [b0, b1, b2], fw);
+            Some(&*levels)
+        }
+        _ => None,
+    };
     // Crop the margin; add back what passed through (the source minus its bright part).
     if *closed {
         output.rgb.fill([0.0; 3]);
         return;
     }
-    crop_and_restore(src, [b0, b1, b2], [o0, o1, o2], m, output);
+    crop_and_restore(src, [b0, b1, b2], [o0, o1, o2], levels, m, output);
     *gain = match glare.brightness {
         Brightness::Retinal if *reference_mm2 > 0.0 => psf.transmitted_mm2 / *reference_mm2,
         _ => 1.0,

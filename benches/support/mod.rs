@@ -81,7 +81,12 @@ pub fn eye(n: u32, wavelengths: u32) -> Simulation {
 /// The default eye (512² PSFs, 32 λ) compositing a `w` × `h` HDR frame with street-light highlights, as
 /// `eyeglare apply` runs it, a few frames in.
 pub fn frame_world(w: usize, h: usize) -> Simulation {
-    let config = Config::default();
+    frame_world_with(w, h, &Config::default())
+}
+
+/// [`frame_world`] with a given config (e.g. without the wide part, the side-by-side baseline).
+pub fn frame_world_with(w: usize, h: usize, config: &Config) -> Simulation {
+    let config = config.clone();
     let mut sim = Simulation::new(&config);
     insert_optics(&mut sim.world, &config, false).expect("default optics");
     let mut image = HdrImage::new(w, h);

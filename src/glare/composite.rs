@@ -11,6 +11,12 @@ use crate::psf::wide::{WideModel, taper};
 use crate::util::colour::luminance;
 use crate::util::image::HdrImage;
 
+/// The longest side of the wide part's level 1, pixels.
+pub const LEVEL1_SIDE: usize = 320;
+/// The largest pixel of the wide part's level 1, degrees (before `glare.scale`): a channel's halo ring
+/// spans about 0.7° (580–700 nm at 4° for red).
+pub const LEVEL1_MAX_DEG: f64 = 0.3;
+
 /// The HDR frame the composite stage convolves: the camera's render (with its margin) or an input image.
 #[derive(Resource, Clone, Debug)]
 pub struct SourceFrame {
@@ -112,9 +118,11 @@ impl Composite {
                 .collect()
         });
         let wide = wide.map(|model| {
-            // Level 1's pixel: a third of the taper's start, at least one image pixel.
-            let start_px = model.taper_deg.0 * glare.scale / image_deg_per_px;
-            let factor = ((start_px / 3.0).floor() as usize).clamp(1, 64);
+            // Level 1 at most `LEVEL1_SIDE` pixels on its long side, unless its pixels would then be
+            // coarser than `LEVEL1_MAX_DEG` (the halo ring's scale); no finer than the image.
+            let by_side = fw.max(fh).div_ceil(LEVEL1_SIDE);
+            let by_angle = (LEVEL1_MAX_DEG * glare.scale / image_deg_per_px).floor() as usize;
+            let factor = by_side.min(by_angle).max(1);
             WideLevels::new(fw, fh, &model.axis, geometry, factor)
         });
         Self {
@@ -172,12 +180,13 @@ pub fn split_bright(src: &HdrImage, threshold: f32, bright: &mut [Vec<f32>; 3]) 
         });
 }
 
-/// The output frame: the convolved bright part plus what passed through (the source minus its bright
-/// part), cropped by the margin `m`. Rows in parallel.
+/// The output frame: the convolved bright part (plus the wide part from its coarse level, if any) plus
+/// what passed through (the source minus its bright part), cropped by the margin `m`. Rows in parallel.
 pub fn crop_and_restore(
     src: &HdrImage,
     bright: [&[f32]; 3],
     convolved: [&[f32]; 3],
+    wide: Option<&WideLevels>,
     m: usize,
     output: &mut HdrImage,
 ) {
@@ -193,13 +202,27 @@ pub fn crop_and_restore(
             let p = &src.rgb[i..i + w];
             let (b0, b1, b2) = (&b0[i..i + w], &b1[i..i + w], &b2[i..i + w]);
             let (o0, o1, o2) = (&o0[i..i + w], &o1[i..i + w], &o2[i..i + w]);
-            for (x, pixel) in dst.iter_mut().enumerate() {
-                let p = p[x];
-                *pixel = [
-                    o0[x] + (p[0] - b0[x]),
-                    o1[x] + (p[1] - b1[x]),
-                    o2[x] + (p[2] - b2[x]),
-                ];
+            match wide.map(|levels| levels.row(y + m)) {
+                None => {
+                    for (x, pixel) in dst.iter_mut().enumerate() {
+                        let p = p[x];
+                        *pixel = [
+                            o0[x] + (p[0] - b0[x]),
+                            o1[x] + (p[1] - b1[x]),
+                            o2[x] + (p[2] - b2[x]),
+                        ];
+                    }
+                }
+                Some(row) => {
+                    for (x, pixel) in dst.iter_mut().enumerate() {
+                        let (p, v) = (p[x], row.at(x + m));
+                        *pixel = [
+                            o0[x] + v[0] + (p[0] - b0[x]),
+                            o1[x] + v[1] + (p[1] - b1[x]),
+                            o2[x] + v[2] + (p[2] - b2[x]),
+                        ];
+                    }
+                }
             }
         });
 }

@@ -167,6 +167,8 @@ pub struct WideLevel {
     kernels: [Vec<f32>; 3],
     image: [Vec<f32>; 3],
     out: [Vec<f32>; 3],
+    /// Per channel, per coarse row, the sum of its image rows (ch × the finer grid's width).
+    rows: [Vec<f32>; 3],
     /// Per image column, its two coarse columns and the weight of the second (for [`upsample_add`]).
     columns: Vec<(usize, usize, f32)>,
 }
@@ -195,8 +197,8 @@ pub struct WideLevels {
 }
 
 impl WideLevels {
-    /// Plans the levels: level 1 `factor1` times coarser than the image (its pixel a third of the near
-    /// field's taper start, at least 1), level 2 [`OUTER_RATIO`] times coarser still.
+    /// Plans the levels: level 1 `factor1` times coarser than the image, level 2 [`OUTER_RATIO`] times
+    /// coarser still.
     pub fn new(
         fw: usize,
         fh: usize,
@@ -212,7 +214,11 @@ impl WideLevels {
         let inner_fine_px = (inner_px * f1) as f64;
         let mut levels = Vec::new();
         for (factor, part) in [(f1, Part::Inner), (f2, Part::Outer)] {
-            let size = (fw.div_ceil(factor), fh.div_ceil(factor));
+            // Level 2 is made of level 1's blocks (the same as the image's f₂ blocks).
+            let size = (
+                fw.div_ceil(f1).div_ceil(factor / f1),
+                fh.div_ceil(f1).div_ceil(factor / f1),
+            );
             let kernel_size = match part {
                 Part::Inner => (2 * inner_px + 1, 2 * inner_px + 1),
                 Part::Outer => (2 * size.0 - 1, 2 * size.1 - 1),
@@ -236,28 +242,56 @@ impl WideLevels {
                 kernels: plane(kernel_size.0 * kernel_size.1),
                 image: plane(size.0 * size.1),
                 out: plane(size.0 * size.1),
-                columns: (0..fw).map(|x| bilinear_at(x, size.0, factor)).collect(),
+                rows: plane(
+                    size.1
+                        * match part {
+                            Part::Inner => fw,
+                            Part::Outer => fw.div_ceil(f1),
+                        },
+                ),
+                // Level 1 spreads onto the image, level 2 onto level 1.
+                columns: match part {
+                    Part::Inner => (0..fw).map(|x| bilinear_at(x, size.0, factor)).collect(),
+                    Part::Outer => (0..fw.div_ceil(f1))
+                        .map(|x| bilinear_at(x, size.0, OUTER_RATIO))
+                        .collect(),
+                },
             });
         }
         Self { levels }
     }
 
-    /// Adds the wide part's convolution of the fw × fh planes `bright` into `convolved`, for the frame's
-    /// densities (R, G, B on the axis).
-    pub fn convolve_add(
-        &mut self,
-        density: [&[f64]; 3],
-        bright: [&[f32]; 3],
-        fw: usize,
-        convolved: [&mut [f32]; 3],
-    ) {
-        let [c0, c1, c2] = convolved;
-        let mut convolved = [c0, c1, c2];
-        for level in &mut self.levels {
+    /// The wide part's convolution of the fw × fh planes `bright` for the frame's densities (R, G, B on
+    /// the axis), left on level 1's grid (read it with [`WideLevels::row`]). Level 1's image is the
+    /// blocks of `bright`, level 2's the blocks of level 1's; level 2's result is spread onto level 1's
+    /// grid, and the composite spreads the sum onto the image as it writes its output, so the
+    /// full-resolution planes are read once and written once.
+    pub fn convolve(&mut self, density: [&[f64]; 3], bright: [&[f32]; 3], fw: usize) {
+        let (inner, outer) = self.levels.split_at_mut(1);
+        let (inner, outer) = (&mut inner[0], &mut outer[0]);
+        let ratio = outer.factor / inner.factor;
+        let (iw, ih) = inner.size;
+        downsample(
+            bright,
+            fw,
+            inner.factor,
+            &mut inner.image,
+            (iw, ih),
+            &mut inner.rows,
+        );
+        {
+            let [a, b, c] = &inner.image;
+            downsample(
+                [a, b, c],
+                iw,
+                ratio,
+                &mut outer.image,
+                outer.size,
+                &mut outer.rows,
+            );
+        }
+        for level in [&mut *inner, &mut *outer] {
             level.kernels(density);
-            let (cw, ch) = level.size;
-            let f = level.factor;
-            downsample(bright, fw, f, &mut level.image, cw, ch);
             let [i0, i1, i2] = &level.image;
             let [k0, k1, k2] = &level.kernels;
             let [o0, o1, o2] = &mut level.out;
@@ -272,43 +306,92 @@ impl WideLevels {
                     c.convolve_rect([i0, i1, i2], [k0, k1, k2], level.kernel_size, [o0, o1, o2])
                 }
             }
-            let [d0, d1, d2] = &mut convolved;
-            upsample_add(&level.out, (cw, ch), f, &level.columns, [d0, d1, d2], fw);
+        }
+        // Level 2's result spread onto level 1's, which then holds the whole wide part.
+        let [a, b, c] = &mut inner.out;
+        upsample_add(&outer.out, outer.size, ratio, &outer.columns, [a, b, c], iw);
+    }
+
+    /// For image row `y` (of the frame with margin), the wide part's bilinear sampler on level 1: see
+    /// [`WideRow::at`]. The two level-1 rows around `y` are blended once here (per channel, into a
+    /// row of level 1's width), so that a pixel costs one horizontal blend.
+    pub fn row(&self, y: usize) -> WideRow<'_> {
+        let inner = &self.levels[0];
+        let (cw, ch) = inner.size;
+        let (i0, i1, fy) = bilinear_at(y, ch, inner.factor);
+        let inv = 1.0 / (inner.factor * inner.factor) as f32;
+        let mut blended: smallvec::SmallVec<[f32; 1024]> = smallvec::smallvec![0.0; 3 * cw];
+        for (c, out) in blended.chunks_exact_mut(cw).enumerate() {
+            let (r0, r1) = (
+                &inner.out[c][i0 * cw..(i0 + 1) * cw],
+                &inner.out[c][i1 * cw..(i1 + 1) * cw],
+            );
+            for ((o, a), b) in out.iter_mut().zip(r0).zip(r1) {
+                *o = (a + (b - a) * fy) * inv;
+            }
+        }
+        WideRow {
+            blended,
+            cw,
+            columns: &inner.columns,
         }
     }
 }
 
+/// One image row's view of the wide part's result on level 1: its two level-1 rows blended.
+pub struct WideRow<'a> {
+    /// Three channels of level 1's width, blended vertically and divided by f₁².
+    blended: smallvec::SmallVec<[f32; 1024]>,
+    cw: usize,
+    columns: &'a [(usize, usize, f32)],
+}
+
+impl WideRow<'_> {
+    /// The wide part's light at image column `x` (of the frame with margin), per channel: the bilinear
+    /// interpolation of level 1's result divided by f₁².
+    #[inline]
+    pub fn at(&self, x: usize) -> [f32; 3] {
+        let (j0, j1, fx) = self.columns[x];
+        let cw = self.cw;
+        let b = &self.blended[..3 * cw];
+        let lerp = |r: &[f32]| r[j0] + (r[j1] - r[j0]) * fx;
+        [
+            lerp(&b[..cw]),
+            lerp(&b[cw..2 * cw]),
+            lerp(&b[2 * cw..3 * cw]),
+        ]
+    }
+}
+
 /// Sums f × f blocks of the three fw-wide planes `src` into the cw × ch planes `dst` (partial blocks at
-/// the edges), coarse rows in parallel.
+/// the edges), coarse rows in parallel: each coarse row first adds its f image rows into its row of
+/// `scratch` (three planes of ch × fw; contiguous, vectorised), then sums that row's blocks of f.
 pub fn downsample(
     src: [&[f32]; 3],
     fw: usize,
     f: usize,
     dst: &mut [Vec<f32>; 3],
-    cw: usize,
-    ch: usize,
+    (cw, ch): (usize, usize),
+    scratch: &mut [Vec<f32>; 3],
 ) {
     let fh = src[0].len() / fw;
-    let [d0, d1, d2] = dst;
-    d0.par_chunks_mut(cw)
-        .zip(d1.par_chunks_mut(cw))
-        .zip(d2.par_chunks_mut(cw))
-        .enumerate()
-        .for_each(|(cy, ((r0, r1), r2))| {
-            debug_assert!(cy < ch);
-            for (row, src) in [r0, r1, r2].into_iter().zip(src) {
-                row.fill(0.0);
+    for ((dst, src), scratch) in dst.iter_mut().zip(src).zip(scratch.iter_mut()) {
+        dst.par_chunks_mut(cw)
+            .zip(scratch.par_chunks_mut(fw))
+            .enumerate()
+            .for_each(|(cy, (row, acc))| {
+                debug_assert!(cy < ch);
+                acc.fill(0.0);
                 for y in cy * f..((cy + 1) * f).min(fh) {
-                    let line = &src[y * fw..(y + 1) * fw];
-                    for (cx, o) in row.iter_mut().enumerate() {
-                        let x0 = cx * f;
-                        if x0 < fw {
-                            *o += line[x0..(x0 + f).min(fw)].iter().sum::<f32>();
-                        }
+                    for (a, v) in acc.iter_mut().zip(&src[y * fw..(y + 1) * fw]) {
+                        *a += v;
                     }
                 }
-            }
-        });
+                for (o, block) in row.iter_mut().zip(acc.chunks(f)) {
+                    *o = block.iter().sum::<f32>();
+                }
+            });
+    }
 }
 
 /// The two coarse samples around image position `p` (coarse centres at f·(i + ½)) on an axis of `n`

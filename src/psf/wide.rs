@@ -269,6 +269,8 @@ pub struct WideModel {
     outside: Vec<f64>,
     /// The obliquity cos θ on the axis (0 from 90° on).
     obliquity: Vec<f64>,
+    /// ln sin θ on the axis (−∞ at 180°; the axis ends at 100°).
+    ln_sin: Vec<f64>,
 }
 
 /// One frame's wide part and the near field's share.
@@ -369,6 +371,9 @@ impl WideModel {
         let obliquity = (0..axis.n)
             .map(|j| axis.value(j).to_radians().cos().max(0.0))
             .collect();
+        let ln_sin = (0..axis.n)
+            .map(|j| axis.value(j).to_radians().sin().ln())
+            .collect();
         let outside = (0..axis.n)
             .map(|j| 1.0 - taper(axis.value(j), taper_deg))
             .collect();
@@ -383,6 +388,7 @@ impl WideModel {
             shell_sr,
             outside,
             obliquity,
+            ln_sin,
         }
     }
 
@@ -429,12 +435,21 @@ impl WideModel {
     /// Adds ε π a² H_c(a sin θ) to `out` (beyond the taper start only unless `whole`).
     fn add_disc(&self, c: usize, a: f64, eps: f64, whole: bool, out: &mut [f64]) {
         let scale = eps * std::f64::consts::PI * a * a;
+        let (h, u) = (&self.h[c], &self.u_axis);
+        // ln u = ln a + ln sin θ: the table position without a logarithm per sample.
+        let offset = (a.ln() - u.ln_lo) / u.step;
+        let inv_step = 1.0 / u.step;
         for (j, o) in out.iter_mut().enumerate() {
             if !whole && self.outside[j] == 0.0 {
                 continue;
             }
-            let u = a * self.axis.value(j).to_radians().sin();
-            *o += scale * self.u_axis.interpolate(&self.h[c], u) * self.obliquity[j];
+            let x = offset + self.ln_sin[j] * inv_step;
+            if !(0.0..=(u.n - 1) as f64).contains(&x) {
+                continue;
+            }
+            let i = (x as usize).min(u.n - 2);
+            let f = x - i as f64;
+            *o += scale * (h[i] * (1.0 - f) + h[i + 1] * f) * self.obliquity[j];
         }
     }
 
