@@ -12,7 +12,7 @@ use bevy_ecs::system::SystemParam;
 use crate::eye::components::{
     Eyelid, LensParticle, LidSide, Pupil, StaticParticle, VitreousParticle,
 };
-use crate::psf::wide::Scatterer;
+use crate::psf::scatterers::Scatterer;
 use crate::psf::{Psf, WidePsf};
 
 /// The parts that scatter into the wide part: the one pupil, the lids and every particle.

@@ -16,10 +16,15 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-/// A config file for quick PSFs (`grid` samples, default eye).
+/// A config file for quick PSFs (`grid` samples, default eye without the wide part: these tests are of
+/// the writer, and psf_wide_NNNN.exr would dominate their files and time).
 fn config(dir: &Path, grid: u32) -> PathBuf {
     let path = dir.join("fast.toml");
-    std::fs::write(&path, format!("[aperture]\ngrid = {grid}\n")).unwrap();
+    std::fs::write(
+        &path,
+        format!("[aperture]\ngrid = {grid}\n[optics]\nwide_scatter = false\n"),
+    )
+    .unwrap();
     path
 }
 

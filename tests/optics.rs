@@ -519,6 +519,43 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
         exr::prelude::AnyChannels { list } => list.iter().map(|c| c.name.to_string()).collect(),
     };
     assert_eq!(names, ["B", "G", "R"]);
+    let transmitted = match get("transmittedPowerMm2") {
+        Some(AttributeValue::F32(v)) => f64::from(v),
+        other => panic!("transmittedPowerMm2: {other:?}"),
+    };
+    // The default eye at 1 cd/m² (a 3.76 mm pupil, 11.1 mm²) less what its particles and lids take.
+    assert!((5.0..11.2).contains(&transmitted), "{transmitted} mm²");
+    // The wide PSF: ±60° on 257² pixels, the whole composite (R, G, B) and the wide part alone, each
+    // channel summing to nearWeight + the wide part's light within the square.
+    let wide = exr::prelude::read_all_data_from_file(dir.join("psf_wide_0002.exr")).unwrap();
+    let layer = &wide.layer_data[0];
+    let get = |k: &str| match layer.attributes.other.get(&exr::prelude::Text::from(k)) {
+        Some(AttributeValue::F32(v)) => f64::from(*v),
+        other => panic!("{k}: {other:?}"),
+    };
+    assert_eq!(layer.size.0, 257);
+    assert!((get("degreesPerPixel") - 60.0 / 128.0).abs() < 1e-6);
+    assert_eq!(get("wideFieldDeg"), 60.0);
+    let exr::prelude::AnyChannels { list } = &layer.channel_data;
+    let sum = |name: &str| -> f64 {
+        let c = list.iter().find(|c| c.name.to_string() == name).unwrap();
+        c.sample_data.levels_as_slice()[0]
+            .values_as_f32()
+            .map(f64::from)
+            .sum()
+    };
+    for c in ["R", "G", "B"] {
+        let (whole, only) = (sum(c), sum(&format!("wide.{c}")));
+        let near = get(&format!("nearWeight{c}"));
+        assert!(
+            (whole - only - near).abs() < 2e-3,
+            "{c}: whole {whole}, wide {only}, near weight {near}"
+        );
+        // Beyond the ±60° square only the CIE tail is left (about 1 %). Known error: at this export's
+        // 0.47° pixels the image holds 0.4 % more light than the profile's integral (0.12° pixels
+        // agree with it to the tail beyond the square); so the bound is 1.005, not 1.
+        assert!(whole > 0.985 && whole < 1.005, "{c}: {whole}");
+    }
     for f in ["psf_0000.png", "state.csv", "state.png", "run.json"] {
         assert!(dir.join(f).exists(), "{f}");
     }

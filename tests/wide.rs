@@ -9,9 +9,9 @@ use eyeglare::Config;
 use eyeglare::config::Brightness;
 use eyeglare::export::glare_series::composite_for;
 use eyeglare::glare::composite::{Composite, SourceFrame};
-use eyeglare::psf::wide::{
-    Scatterer, WideModel, airy, airy_beyond, airy_density, bessel_j0, bessel_j1, channel_weights,
-};
+use eyeglare::psf::airy::{airy, airy_beyond, airy_density, bessel_j0, bessel_j1};
+use eyeglare::psf::scatterers::{Scatterer, channel_weights};
+use eyeglare::psf::wide::WideModel;
 use eyeglare::psf::{Optics, WidePsf};
 use eyeglare::util::image::HdrImage;
 
@@ -239,8 +239,8 @@ fn the_composite_equals_a_direct_evaluation_of_its_kernel() {
             "channel {c}: pyramid {sf:.6e} against direct {so:.6e}"
         );
         // Ring means from 3° out.
-        for r_deg in [3.0, 6.0, 12.0, 20.0] {
-            let r = (r_deg as f64).to_radians().tan() / tan_px;
+        for r_deg in [3.0f64, 6.0, 12.0, 20.0] {
+            let r = r_deg.to_radians().tan() / tan_px;
             let ring = |img: &[f64]| {
                 let mut sum = 0.0;
                 for i in 0..360 {

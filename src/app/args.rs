@@ -115,6 +115,9 @@ pub(super) struct BudgetArgs {
     /// Config file (TOML); see `eyeglare config`.
     #[arg(long, value_name = "FILE")]
     pub(super) config: Option<PathBuf>,
+    /// Also draw the composite PSF against CIE 180 for the config's age and 70 as a log–log PNG.
+    #[arg(long, value_name = "FILE.png")]
+    pub(super) plot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

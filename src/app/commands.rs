@@ -130,10 +130,30 @@ pub(super) fn scatter_budget(args: &BudgetArgs) -> Result<(), Error> {
             100.0 * r.share
         );
     }
-    for age in [config.eye.age_years, 70.0] {
+    let mut lines = Vec::new();
+    let colours = [
+        plotters::style::RGBColor(20, 90, 200),
+        plotters::style::RGBColor(200, 60, 20),
+    ];
+    for (age, colour) in [config.eye.age_years, 70.0].into_iter().zip(colours) {
         let mut c = config.clone();
         c.eye.age_years = age;
         let cal = crate::app::scatter::calibrate(&c, 2.0)?;
+        let points = |f: &[f64]| -> Vec<(f64, f64)> {
+            (0..cal.axis.n).map(|j| (cal.axis.value(j), f[j])).collect()
+        };
+        lines.push((
+            format!("eyeglare, age {age}"),
+            colour,
+            false,
+            points(&cal.profile),
+        ));
+        lines.push((
+            format!("CIE 180, age {age}"),
+            colour,
+            true,
+            points(&cal.cie),
+        ));
         println!(
             "composite PSF against CIE 180 (age {age}, p {}), mean of {} frames:",
             c.eye.pigmentation, cal.frames
@@ -153,6 +173,19 @@ pub(super) fn scatter_budget(args: &BudgetArgs) -> Result<(), Error> {
                 cal.cie_beyond(t)
             );
         }
+    }
+    if let Some(path) = &args.plot {
+        let lines: Vec<crate::export::plot::LogLine> = lines
+            .iter()
+            .map(|(name, colour, dashed, points)| (name.as_str(), *colour, *dashed, points.clone()))
+            .collect();
+        let title = format!(
+            "Composite PSF (luminance, mean of 2 s) against CIE 180, p = {}",
+            config.eye.pigmentation
+        );
+        let png = crate::export::plot::radial_plot_png(&title, &lines, path)?;
+        crate::io::atomic::write_atomic(path, &png)?;
+        println!("plot: {}", path.display());
     }
     Ok(())
 }

@@ -4,7 +4,9 @@
 //! part, at the frame-0 pupil diameter and in focus (no refractive error, no accommodation fluctuation), and
 //! its monochromatic PSF at λ₀ is computed. E_part is the PSF's energy outside the diffraction core — a
 //! disc of 3 × the clear pupil's first dark ring, 3 · 1.22 λ/D radians, i.e. 3.66 L/D samples — less the
-//! clear pupil's own energy there. Shares are E_part / Σ E. Ritschel et al. 2009 (Table 1, after Vos 1984)
+//! clear pupil's own energy there; with the wide part on, the near field is tapered and weighted by its
+//! share and each part's own diffraction beyond the grid's window is added (the CIE fill is left out: it
+//! is no part's). Shares are E_part / Σ E. Ritschel et al. 2009 (Table 1, after Vos 1984)
 //! give cornea 25–30 %, lens 40 %, vitreous 10 %, retina 20 %; eyelashes vary.
 
 use crate::config::Config;
@@ -47,24 +49,37 @@ pub fn part_config(base: &Config, part: Option<&str>) -> Config {
     c
 }
 
-/// Energy of the frame-0 mono PSF outside the core radius `core_px` (samples) for `config`.
+/// Energy of the frame-0 mono PSF outside the core radius `core_px` (samples) for `config`. With the
+/// wide part on, the near field is tapered and weighted by its share and the structures' wide part (their
+/// own diffraction beyond the grid's window, not the CIE fill) is added: the light each part scatters
+/// at any angle.
 pub fn energy_outside(config: &Config, core_px: f64) -> Result<f64, Error> {
     let mut sim = Simulation::new(config);
     insert_optics(&mut sim.world, config, true)?;
     sim.step();
     let psf = sim.world.resource::<Psf>();
+    let wide = sim.world.resource::<crate::psf::WidePsf>();
     let n = psf.n;
+    let (near, weight, structures) = match wide.model.as_ref() {
+        Some(model) => (
+            crate::psf::radial::tapered(&psf.mono, n, psf.degrees_per_pixel, model.taper_deg),
+            // The near field's share without the CIE fill (no part's light).
+            (1.0 - wide.frame.structures[3]).max(0.0),
+            wide.frame.structures[3],
+        ),
+        None => (psf.mono.clone(), 1.0, 0.0),
+    };
     let c = (n / 2) as f64;
     let mut outside = 0.0;
     for r in 0..n {
         for k in 0..n {
             let d2 = (r as f64 - c).powi(2) + (k as f64 - c).powi(2);
             if d2 > core_px * core_px {
-                outside += f64::from(psf.mono[r * n + k]);
+                outside += f64::from(near[r * n + k]);
             }
         }
     }
-    Ok(outside)
+    Ok(weight * outside + structures)
 }
 
 /// The budget for `base`: one row per part and the core radius in samples.
@@ -101,7 +116,7 @@ pub fn scatter_budget(base: &Config) -> Result<(Vec<BudgetRow>, f64), Error> {
 #[derive(Clone, Debug)]
 pub struct Calibration {
     /// The radial axis, degrees.
-    pub axis: crate::psf::wide::LogAxis,
+    pub axis: crate::psf::radial::LogAxis,
     /// The composite's mean azimuthal luminance profile, sr⁻¹.
     pub profile: Vec<f64>,
     /// The normalised CIE 180 GSF on the axis, sr⁻¹.
@@ -166,7 +181,7 @@ pub fn calibrate(config: &Config, seconds: f64) -> Result<Calibration, Error> {
         let luminance: Vec<f32> = (0..psf.n * psf.n)
             .map(|i| wr * psf.rgb[0][i] + wg * psf.rgb[1][i] + wb * psf.rgb[2][i])
             .collect();
-        let profile = crate::psf::wide::composite_profile(
+        let profile = crate::psf::wide_maps::composite_profile(
             model,
             &wide.frame,
             3,

@@ -222,7 +222,9 @@ impl Default for LensConfig {
 pub struct ParticleLayerConfig<L: LayerDefaults> {
     /// Part on or off. Default true.
     pub enabled: bool,
-    /// Number of particles. Default 200 (cornea), 30 (retina).
+    /// Number of particles. Default 470 (cornea), 150 (retina): with the wide part (each particle's own
+    /// diffraction beyond the grid's window, issue 14) these give Ritschel et al.'s scatter budget
+    /// (cornea 25–30 %, vitreous 10 %, retina 20 % beside the lens's 40 %; `eyeglare scatter-budget`).
     pub particles: u32,
     /// Mean particle radius in mm. Default 0.02 (cornea), 0.05 (retina).
     pub radius_mm: f64,
@@ -247,14 +249,14 @@ pub trait LayerDefaults:
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct CorneaLayer;
 impl LayerDefaults for CorneaLayer {
-    const DEFAULTS: (u32, f64, f64) = (200, 0.02, 0.3);
+    const DEFAULTS: (u32, f64, f64) = (470, 0.02, 0.3);
 }
 
 /// Marker of the retina layer: few, larger, static particles.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct RetinaLayer;
 impl LayerDefaults for RetinaLayer {
-    const DEFAULTS: (u32, f64, f64) = (30, 0.05, 0.6);
+    const DEFAULTS: (u32, f64, f64) = (150, 0.05, 0.6);
 }
 
 /// The cornea's particle layer.
@@ -282,7 +284,8 @@ impl<L: LayerDefaults> Default for ParticleLayerConfig<L> {
 pub struct VitreousConfig {
     /// Part on or off. Default true.
     pub enabled: bool,
-    /// Number of particles. Default 100.
+    /// Number of particles. Default 560 (with the cornea's and retina's counts, calibrated to the scatter
+    /// budget; see [`ParticleLayerConfig::particles`]).
     pub particles: u32,
     /// Mean particle radius in mm. Default 0.03.
     pub radius_mm: f64,
@@ -306,7 +309,7 @@ impl Default for VitreousConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            particles: 100,
+            particles: 560,
             radius_mm: 0.03,
             transmittance: 0.7,
             centre_depth_mm: 12.0,

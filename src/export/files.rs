@@ -6,12 +6,15 @@ use std::path::{Path, PathBuf};
 /// Which files a series writes per frame, under its output folder.
 #[derive(Clone, Debug)]
 pub enum FrameFiles {
-    /// `eyeglare psf`: `psf_NNNN.exr`, `psf_NNNN.png` and, with `aperture`, `aperture_NNNN.png`.
+    /// `eyeglare psf`: `psf_NNNN.exr`, `psf_NNNN.png`, with `wide` `psf_wide_NNNN.exr`, and with
+    /// `aperture` `aperture_NNNN.png`.
     Psf {
         /// The output folder.
         out: PathBuf,
         /// Whether the aperture PNG is written.
         aperture: bool,
+        /// Whether the wide PSF is written.
+        wide: bool,
     },
     /// `render`, `apply`, `demo`: `frame_NNNN.exr`, `frame_NNNN.png` and, with `psf`, `psf/psf_NNNN.exr`
     /// and (with `glare_only` too) `glare_NNNN.exr`.
@@ -38,6 +41,8 @@ pub struct FramePaths {
     pub glare_only: Option<PathBuf>,
     /// PSF series with `--save-aperture`: `aperture_NNNN.png`.
     pub aperture: Option<PathBuf>,
+    /// PSF series with a wide part: `psf_wide_NNNN.exr`.
+    pub wide: Option<PathBuf>,
 }
 
 impl FramePaths {
@@ -49,6 +54,7 @@ impl FramePaths {
             self.psf.as_ref(),
             self.glare_only.as_ref(),
             self.aperture.as_ref(),
+            self.wide.as_ref(),
         ]
         .into_iter()
         .flatten()
@@ -72,12 +78,17 @@ impl FrameFiles {
     /// The paths of frame `frame`'s files.
     pub fn of(&self, frame: u64) -> FramePaths {
         match self {
-            FrameFiles::Psf { out, aperture } => FramePaths {
+            FrameFiles::Psf {
+                out,
+                aperture,
+                wide,
+            } => FramePaths {
                 exr: out.join(format!("psf_{frame:04}.exr")),
                 png: out.join(format!("psf_{frame:04}.png")),
                 psf: None,
                 glare_only: None,
                 aperture: aperture.then(|| out.join(format!("aperture_{frame:04}.png"))),
+                wide: wide.then(|| out.join(format!("psf_wide_{frame:04}.exr"))),
             },
             FrameFiles::Glare {
                 out,
@@ -90,6 +101,7 @@ impl FrameFiles {
                 glare_only: (*psf && *glare_only)
                     .then(|| out.join(format!("glare_{frame:04}.exr"))),
                 aperture: None,
+                wide: None,
             },
         }
     }

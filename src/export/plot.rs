@@ -107,3 +107,65 @@ pub fn state_plot_png(states: &PlotEnvelope, path: &Path) -> Result<Vec<u8>, Err
     }
     crate::io::png::png_rgb8(w, h, rgb, path)
 }
+
+/// One line of a log–log plot: name, colour, dashed, points (x, y) with x, y > 0.
+pub type LogLine<'a> = (&'a str, RGBColor, bool, Vec<(f64, f64)>);
+
+/// A log–log plot of radial PSF profiles (angle in degrees against density in sr⁻¹) to PNG bytes: the
+/// `scatter-budget --plot` figure of the composite PSF against CIE 180.
+pub fn radial_plot_png(title: &str, lines: &[LogLine], path: &Path) -> Result<Vec<u8>, Error> {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let encode = |e: &dyn std::fmt::Display| Error::Encode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let (w, h) = (1200u32, 800u32);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| encode(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(84)
+            .build_cartesian_2d((0.05f64..100f64).log_scale(), (1e-3f64..1e6f64).log_scale())
+            .map_err(|e| encode(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("angle from the source (degrees)")
+            .y_desc("PSF (sr⁻¹, fraction of the light per steradian)")
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(|e| encode(&e))?;
+        for (name, colour, dashed, points) in lines {
+            let colour = *colour;
+            let points = points
+                .iter()
+                .copied()
+                .filter(|p| p.0 >= 0.05 && p.1 >= 1e-3 && p.1.is_finite());
+            let style = colour.stroke_width(if *dashed { 2 } else { 3 });
+            let series = if *dashed {
+                chart.draw_series(DashedLineSeries::new(points, 8, 6, style))
+            } else {
+                chart.draw_series(LineSeries::new(points, style))
+            };
+            series
+                .map_err(|e| encode(&e))?
+                .label(*name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(|e| encode(&e))?;
+        root.present().map_err(|e| encode(&e))?;
+    }
+    crate::io::png::png_rgb8(w, h, rgb, path)
+}

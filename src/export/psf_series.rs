@@ -34,7 +34,73 @@ pub(crate) fn psf_header(psf: &Psf, state: &FrameState, frame: u64, seed: u64) -
         time_s: state.time_s,
         pupil_diameter_mm: state.pupil_mm,
         seed,
+        transmitted_mm2: psf.transmitted_mm2,
+        extra: Vec::new(),
     }
+}
+
+/// Side of the wide PSF image: 2·128 + 1 pixels over ±`optics.wide_field_deg` (0.47° at 60°; 1.6 MB).
+pub const WIDE_SIDE: usize = 257;
+
+/// The wide PSF of this frame (`psf_wide_NNNN.exr`): an azimuthal equidistant image of ±`field_deg` on
+/// [`WIDE_SIDE`]² pixels, channels R, G, B the whole composite PSF (the near field tapered, weighted by
+/// its share and binned into the centre, plus the wide part) and `wide.R`, `wide.G`, `wide.B` the wide
+/// part alone, as light per pixel; its header adds `wideFieldDeg`, `nearWeightR/G/B`, `taperStartDeg` and
+/// `taperEndDeg`. The whole PSF at full resolution is the near file psf_NNNN.exr × τ, normalised to sum
+/// nearWeight per channel, plus the `wide.*` channels.
+fn wide_exr(
+    sim: &Simulation,
+    header: &PsfHeader,
+    field_deg: f64,
+    path: &Path,
+) -> Result<Option<Vec<u8>>, Error> {
+    let psf = sim.world.resource::<Psf>();
+    let wide = sim.world.resource::<crate::psf::WidePsf>();
+    let Some(model) = wide.model.as_ref() else {
+        return Ok(None);
+    };
+    let side = WIDE_SIDE;
+    let dpp = field_deg / (side / 2) as f64;
+    let only = crate::psf::wide_maps::wide_image(&wide.frame, &model.axis, side, dpp);
+    let mut whole = only.clone();
+    for (c, plane) in whole.iter_mut().enumerate() {
+        let near =
+            crate::psf::radial::tapered(&psf.rgb[c], psf.n, psf.degrees_per_pixel, model.taper_deg);
+        crate::psf::wide_maps::bin_near(
+            &near,
+            psf.n,
+            psf.degrees_per_pixel,
+            wide.frame.near_weight(c),
+            plane,
+            side,
+            dpp,
+        );
+    }
+    let mut header = header.clone();
+    header.degrees_per_pixel = dpp;
+    header.extra = vec![
+        ("wideFieldDeg", field_deg),
+        ("nearWeightR", wide.frame.near_weight(0)),
+        ("nearWeightG", wide.frame.near_weight(1)),
+        ("nearWeightB", wide.frame.near_weight(2)),
+        ("taperStartDeg", model.taper_deg.0),
+        ("taperEndDeg", model.taper_deg.1),
+    ];
+    let [r, g, b] = &whole;
+    let [wr, wg, wb] = &only;
+    Ok(Some(psf_exr_bytes(
+        side,
+        &[
+            ("R", r),
+            ("G", g),
+            ("B", b),
+            ("wide.R", wr),
+            ("wide.G", wg),
+            ("wide.B", wb),
+        ],
+        &header,
+        path,
+    )?))
 }
 
 /// `eyeglare psf`: psf_NNNN.exr and .png (+ aperture_NNNN.png), state.csv, state.png, run.json.
@@ -52,9 +118,11 @@ pub fn psf_series(
     let mut sim = Simulation::new(config);
     insert_optics(&mut sim.world, config, psf_options.mono)?;
     prepare_output(out, options)?;
+    let wide = !psf_options.mono && sim.world.resource::<crate::psf::WidePsf>().model.is_some();
     let files = FrameFiles::Psf {
         out: out.to_path_buf(),
         aperture: psf_options.save_aperture,
+        wide,
     };
     let log = run_frames(
         &mut sim,
@@ -83,6 +151,11 @@ pub fn psf_series(
             };
             write_atomic(exr_path, &exr)?;
             write_atomic(png_path, &png_rgb8(n as u32, n as u32, preview, png_path)?)?;
+            if let Some(path) = &paths.wide
+                && let Some(bytes) = wide_exr(sim, &header, config.optics.wide_field_deg, path)?
+            {
+                write_atomic(path, &bytes)?;
+            }
             if let Some(path) = &paths.aperture {
                 let grid = sim.world.resource::<crate::aperture::ApertureGrid>();
                 write_atomic(path, &png_grey16(n, &grid.transmission, path)?)?;
@@ -106,6 +179,13 @@ pub fn psf_series(
             rows, config.aperture.grid, config.aperture.grid, config.run.seed
         );
         println!("  {}/psf_NNNN.exr (+ .png previews)", out.display());
+        if wide {
+            println!(
+                "  {}/psf_wide_NNNN.exr (the whole PSF over +-{} degrees)",
+                out.display(),
+                config.optics.wide_field_deg
+            );
+        }
         for p in paths {
             println!("  {}", p.display());
         }

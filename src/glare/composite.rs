@@ -7,7 +7,8 @@ use rayon::prelude::*;
 use crate::config::GlareConfig;
 use crate::glare::convolve::{Convolver, KernelResampler, kernel_radius};
 use crate::glare::wide::{FrameGeometry, WideLevels};
-use crate::psf::wide::{WideModel, taper};
+use crate::psf::radial::taper;
+use crate::psf::wide::WideModel;
 use crate::util::colour::luminance;
 use crate::util::image::HdrImage;
 

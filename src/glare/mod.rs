@@ -2,6 +2,7 @@
 //! rendered frame ([`convolve`], [`composite`]), the wide part on coarser levels ([`wide`]), then tone
 //! mapped for display ([`tonemap`]).
 
+pub mod blocks;
 pub mod composite;
 pub mod convolve;
 pub mod tonemap;

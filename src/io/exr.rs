@@ -4,7 +4,8 @@
 //! PSF EXRs are centred kernels (the optical axis at pixel (N/2, N/2)) usable directly as convolution
 //! kernels (e.g. Blender's or Unreal's convolution bloom). Header attributes: `degreesPerPixel` (float),
 //! `wavelengthNm` (float, the reference wavelength), `frame` (int), `timeSeconds` (double),
-//! `pupilDiameterMm` (float), `seed` (string, exact for any 64-bit seed).
+//! `pupilDiameterMm` (float), `seed` (string, exact for any 64-bit seed), `transmittedPowerMm2` (float,
+//! the aperture's Σ t² Δ², the light let in); the wide PSF adds its own (see `export::psf_series`).
 
 use std::io::Cursor;
 use std::path::Path;
@@ -29,6 +30,10 @@ pub struct PsfHeader {
     pub pupil_diameter_mm: f64,
     /// Run seed.
     pub seed: u64,
+    /// Transmitted power of the aperture, mm² (Σ t² Δ²).
+    pub transmitted_mm2: f64,
+    /// Further float attributes (name, value), e.g. the wide PSF's.
+    pub extra: Vec<(&'static str, f64)>,
 }
 
 /// How every EXR is written: uncompressed scan lines. Float32 PSFs and HDR frames are noise-like in their
@@ -74,6 +79,13 @@ pub fn psf_exr_bytes(
         Text::from("seed"),
         AttributeValue::Text(Text::from(header.seed.to_string().as_str())),
     );
+    other.insert(
+        Text::from("transmittedPowerMm2"),
+        AttributeValue::F32(header.transmitted_mm2 as f32),
+    );
+    for &(name, value) in &header.extra {
+        other.insert(Text::from(name), AttributeValue::F32(value as f32));
+    }
     let layer = Layer::new((n, n), attributes, EXR_ENCODING, AnyChannels::sort(list));
     encode_layer(layer, path)
 }

@@ -11,10 +11,14 @@
 //! is a pure redistribution of light; the light let in is recorded separately as the transmitted power
 //! Σ t² Δ² (mm²), so the hippus can also pulse brightness. The colour PSF's Y plane sums to 1.
 
+pub mod airy;
 pub mod czt;
 pub mod fft2;
 pub mod gsf;
+pub mod radial;
+pub mod scatterers;
 pub mod wide;
+pub mod wide_maps;
 
 use bevy_ecs::prelude::*;
 use glam::DMat3;
@@ -26,7 +30,8 @@ use crate::error::Error;
 use crate::psf::czt::ScaledDft;
 use crate::psf::fft2::Fft2;
 use crate::psf::gsf::Gsf;
-use crate::psf::wide::{Halo, Scatterer, WideFrame, WideModel};
+use crate::psf::scatterers::Scatterer;
+use crate::psf::wide::{Halo, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
 use crate::spectral::spectrum::{
     SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,

@@ -30,7 +30,7 @@
 //! pupil. The sum over wavelengths is folded into one table per channel,
 //! H_c(u) = Σᵢ v̂_c,i λᵢ⁻² [2 J₁(2π u/λᵢ)/(2π u/λᵢ)]² with u = a sin θ and v̂_c,i the channel's normalised
 //! weight of wavelength i, so that a disc adds ε π a² H_c(a sin θ); particles are binned by radius
-//! (bins 3 % wide). [`airy_density`] is the one-disc, one-wavelength oracle.
+//! (bins 3 % wide). [`crate::psf::airy::airy_density`] is the one-disc, one-wavelength oracle.
 //!
 //! **The lenticular halo.** The lens fibres are a radial grating: seen along the axis they are radial
 //! bands of a nearly constant width, so every patch of the lens diffracts tangentially at
@@ -53,7 +53,10 @@
 
 use glam::DMat3;
 
+use crate::psf::airy::airy;
 use crate::psf::gsf::Gsf;
+use crate::psf::radial::{LogAxis, taper};
+use crate::psf::scatterers::{Scatterer, channel_weights, for_each_bin};
 use crate::spectral::spectrum::SpectralSample;
 
 /// Relative Gaussian width σ/θ of the halo ring at one wavelength (*choose*).
@@ -70,169 +73,6 @@ pub const FILL_FROM_DEG: f64 = 0.1;
 /// Half-width in ln θ of the smoothing of the modelled profile before the fill (±0.25: a factor 1.28 each
 /// way, wider than the halo ring's ±10 % spectral spread, narrower than the CIE function's own scales).
 pub const FILL_SMOOTHING: f64 = 0.25;
-/// Ratio between neighbouring radius bins of the particles.
-const BIN_RATIO: f64 = 1.03;
-
-/// Bessel function J₀ (Abramowitz & Stegun 9.4.1 and 9.4.3; |error| < 5·10⁻⁸).
-pub fn bessel_j0(x: f64) -> f64 {
-    let ax = x.abs();
-    if ax <= 3.0 {
-        let y = (ax / 3.0).powi(2);
-        1.0 + y
-            * (-2.249_999_7
-                + y * (1.265_620_8
-                    + y * (-0.316_386_6
-                        + y * (0.044_447_9 + y * (-0.003_944_4 + y * 0.000_210_0)))))
-    } else {
-        let y = 3.0 / ax;
-        let f0 = 0.797_884_56
-            + y * (-0.000_000_77
-                + y * (-0.005_527_40
-                    + y * (-0.000_095_12
-                        + y * (0.001_372_37 + y * (-0.000_728_05 + y * 0.000_144_76)))));
-        let t0 = ax - std::f64::consts::FRAC_PI_4
-            + y * (-0.041_663_97
-                + y * (-0.000_039_54
-                    + y * (0.002_625_73
-                        + y * (-0.000_541_25 + y * (-0.000_293_33 + y * 0.000_135_58)))));
-        f0 * t0.cos() / ax.sqrt()
-    }
-}
-
-/// Bessel function J₁ (Abramowitz & Stegun 9.4.4 and 9.4.6; |error| < 4·10⁻⁸).
-pub fn bessel_j1(x: f64) -> f64 {
-    let ax = x.abs();
-    let v = if ax <= 3.0 {
-        let y = (ax / 3.0).powi(2);
-        ax * (0.5
-            + y * (-0.562_499_85
-                + y * (0.210_935_73
-                    + y * (-0.039_542_89
-                        + y * (0.004_433_19 + y * (-0.000_317_61 + y * 0.000_011_09))))))
-    } else {
-        let y = 3.0 / ax;
-        let f1 = 0.797_884_56
-            + y * (0.000_001_56
-                + y * (0.016_596_67
-                    + y * (0.000_171_05
-                        + y * (-0.002_495_11 + y * (0.001_136_53 - y * 0.000_200_33)))));
-        let t1 = ax - 3.0 * std::f64::consts::FRAC_PI_4
-            + y * (0.124_996_12
-                + y * (0.000_056_50
-                    + y * (-0.006_378_79
-                        + y * (0.000_743_48 + y * (0.000_798_24 - y * 0.000_291_66)))));
-        f1 * t1.cos() / ax.sqrt()
-    };
-    if x < 0.0 { -v } else { v }
-}
-
-/// The Airy intensity [2 J₁(x)/x]² (1 at x = 0).
-pub fn airy(x: f64) -> f64 {
-    if x.abs() < 1e-8 {
-        1.0
-    } else {
-        let v = 2.0 * bessel_j1(x) / x;
-        v * v
-    }
-}
-
-/// The fraction of a disc's Airy pattern beyond x = k a sin θ: J₀(x)² + J₁(x)² (Rayleigh; Born & Wolf
-/// §8.5.2, the encircled energy 1 − J₀² − J₁²).
-pub fn airy_beyond(x: f64) -> f64 {
-    let (j0, j1) = (bessel_j0(x), bessel_j1(x));
-    j0 * j0 + j1 * j1
-}
-
-/// The oracle of one disc at one wavelength: dε/dΩ in sr⁻¹ of a disc of radius `a_mm` carrying the
-/// fraction `epsilon` of the light, at `theta_deg` and `nm` (0 from 90° on).
-pub fn airy_density(epsilon: f64, a_mm: f64, nm: f64, theta_deg: f64) -> f64 {
-    let lambda_mm = nm * 1e-6;
-    let t = theta_deg.to_radians();
-    let x = std::f64::consts::TAU / lambda_mm * a_mm * t.sin();
-    epsilon * std::f64::consts::PI * a_mm * a_mm / (lambda_mm * lambda_mm)
-        * airy(x)
-        * t.cos().max(0.0)
-}
-
-/// A log-spaced axis: value(j) = exp(ln_lo + j·step), j in 0..n.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LogAxis {
-    /// ln of the first value.
-    pub ln_lo: f64,
-    /// Step in ln.
-    pub step: f64,
-    /// Number of samples.
-    pub n: usize,
-}
-
-impl LogAxis {
-    /// `n` samples from `lo` to `hi`.
-    pub fn new(lo: f64, hi: f64, n: usize) -> Self {
-        Self {
-            ln_lo: lo.ln(),
-            step: (hi / lo).ln() / (n - 1) as f64,
-            n,
-        }
-    }
-
-    /// The j-th value.
-    pub fn value(&self, j: usize) -> f64 {
-        (self.ln_lo + self.step * j as f64).exp()
-    }
-
-    /// Linear interpolation in ln of the table `values` at `v` (0 outside the axis).
-    pub fn interpolate(&self, values: &[f64], v: f64) -> f64 {
-        if v <= 0.0 {
-            return 0.0;
-        }
-        let x = (v.ln() - self.ln_lo) / self.step;
-        if x < 0.0 || x > (self.n - 1) as f64 {
-            return 0.0;
-        }
-        let j = (x.floor() as usize).min(self.n - 2);
-        let f = x - j as f64;
-        values[j] * (1.0 - f) + values[j + 1] * f
-    }
-}
-
-/// The weights of the spectral samples in each output channel (R, G, B, and Y for the luminance), each
-/// channel's weights summing to 1.
-pub fn channel_weights(samples: &[SpectralSample], xyz_to_rgb: DMat3) -> [Vec<f64>; 4] {
-    let mut w: [Vec<f64>; 4] = Default::default();
-    for s in samples {
-        let rgb = xyz_to_rgb * s.xyz;
-        w[0].push(rgb.x);
-        w[1].push(rgb.y);
-        w[2].push(rgb.z);
-        w[3].push(s.xyz.y);
-    }
-    for channel in &mut w {
-        let sum: f64 = channel.iter().sum();
-        if sum != 0.0 {
-            channel.iter_mut().for_each(|v| *v /= sum);
-        }
-    }
-    w
-}
-
-/// A disc that scatters: radius in mm and (1 − t)² π a² in mm² (the light it diffracts).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Scatterer {
-    /// Radius in mm.
-    pub radius_mm: f64,
-    /// (1 − t)² π a², mm².
-    pub scatter_mm2: f64,
-}
-
-impl Scatterer {
-    /// A disc of radius `radius_mm` and amplitude transmittance `t`.
-    pub fn disc(radius_mm: f64, t: f64) -> Self {
-        Self {
-            radius_mm,
-            scatter_mm2: (1.0 - t).powi(2) * std::f64::consts::PI * radius_mm * radius_mm,
-        }
-    }
-}
 
 /// The lens-fibre grating of the halo.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -290,18 +130,6 @@ impl WideFrame {
     /// The near field's weight w_c = 1 − ∫ W_c dΩ (0 when nothing passes).
     pub fn near_weight(&self, c: usize) -> f64 {
         (1.0 - self.energy[c]).max(0.0)
-    }
-}
-
-/// The cos² taper: 1 below a, 0 above b.
-pub fn taper(theta: f64, (a, b): (f64, f64)) -> f64 {
-    if theta <= a {
-        1.0
-    } else if theta >= b {
-        0.0
-    } else {
-        let s = (theta - a) / (b - a);
-        (0.5 * std::f64::consts::PI * s).cos().powi(2)
     }
 }
 
@@ -522,108 +350,4 @@ impl WideModel {
             out.density[c] = d;
         }
     }
-}
-
-/// Calls `f(radius, scatter)` once per run of consecutive scatterers in the same radius bin (bins
-/// [`BIN_RATIO`] wide), with the run's scatter-weighted mean radius and summed (1 − t)² π a². Sorted by
-/// radius, each bin is one run; unsorted input only makes more calls. Allocates nothing.
-pub fn for_each_bin(scatterers: &[Scatterer], mut f: impl FnMut(f64, f64)) {
-    let key = |s: &Scatterer| (s.radius_mm.ln() / BIN_RATIO.ln()).floor() as i64;
-    let mut run: Option<(i64, f64, f64)> = None;
-    for s in scatterers {
-        if s.radius_mm <= 0.0 || s.scatter_mm2 <= 0.0 {
-            continue;
-        }
-        let k = key(s);
-        match &mut run {
-            Some((rk, ra, rs)) if *rk == k => {
-                *ra += s.radius_mm * s.scatter_mm2;
-                *rs += s.scatter_mm2;
-            }
-            _ => {
-                if let Some((_, ra, rs)) = run {
-                    f(ra / rs, rs);
-                }
-                run = Some((k, s.radius_mm * s.scatter_mm2, s.scatter_mm2));
-            }
-        }
-    }
-    if let Some((_, ra, rs)) = run {
-        f(ra / rs, rs);
-    }
-}
-
-/// The azimuthal mean of a centred N × N plane (sample spacing `deg_per_px` degrees, values as fractions
-/// per sample) on the axis, as a density in sr⁻¹: ring means over one-sample-wide rings, interpolated.
-pub fn azimuthal_density(plane: &[f32], n: usize, deg_per_px: f64, axis: &LogAxis) -> Vec<f64> {
-    let c = (n / 2) as f64;
-    let rings = n / 2 + 2;
-    let (mut sum, mut count) = (vec![0.0f64; rings], vec![0usize; rings]);
-    for r in 0..n {
-        for k in 0..n {
-            let d = ((r as f64 - c).powi(2) + (k as f64 - c).powi(2)).sqrt();
-            let i = d.round() as usize;
-            if i < rings {
-                sum[i] += f64::from(plane[r * n + k]);
-                count[i] += 1;
-            }
-        }
-    }
-    let pixel_sr = deg_per_px.to_radians().powi(2);
-    let mean: Vec<f64> = sum
-        .iter()
-        .zip(&count)
-        .map(|(s, &k)| if k > 0 { s / k as f64 / pixel_sr } else { 0.0 })
-        .collect();
-    (0..axis.n)
-        .map(|j| {
-            let x = axis.value(j) / deg_per_px;
-            let i = x.floor() as usize;
-            if i + 1 >= rings - 1 {
-                return 0.0;
-            }
-            let f = x - i as f64;
-            mean[i] * (1.0 - f) + mean[i + 1] * f
-        })
-        .collect()
-}
-
-/// `plane` (a centred N × N PSF plane, sample spacing `deg_per_px`) times the taper τ, scaled to sum 1
-/// (all zero if nothing is left).
-pub fn tapered(plane: &[f32], n: usize, deg_per_px: f64, taper_deg: (f64, f64)) -> Vec<f32> {
-    let c = (n / 2) as f64;
-    let mut out: Vec<f32> = plane
-        .iter()
-        .enumerate()
-        .map(|(i, &v)| {
-            let d =
-                ((((i / n) as f64 - c).powi(2) + ((i % n) as f64 - c).powi(2)).sqrt()) * deg_per_px;
-            v * taper(d, taper_deg) as f32
-        })
-        .collect();
-    let sum: f64 = out.iter().map(|&v| f64::from(v)).sum();
-    if sum > 0.0 {
-        let inv = (1.0 / sum) as f32;
-        out.iter_mut().for_each(|v| *v *= inv);
-    }
-    out
-}
-
-/// The composite PSF's azimuthal mean in channel `c` on the model's axis, sr⁻¹: the tapered near field
-/// `plane` weighted by the frame's near weight, plus the frame's wide part.
-pub fn composite_profile(
-    model: &WideModel,
-    frame: &WideFrame,
-    c: usize,
-    plane: &[f32],
-    n: usize,
-    deg_per_px: f64,
-) -> Vec<f64> {
-    let near = tapered(plane, n, deg_per_px, model.taper_deg);
-    let w = frame.near_weight(c);
-    azimuthal_density(&near, n, deg_per_px, &model.axis)
-        .iter()
-        .zip(&frame.density[c])
-        .map(|(v, d)| w * v + d)
-        .collect()
 }
