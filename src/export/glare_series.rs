@@ -243,18 +243,20 @@ impl FrameWriter<'_> {
     }
 }
 
-/// The glare alone: the composite minus the source frame inside the margin.
+/// The glare alone: the composite minus the source frame inside the margin, the source at the frame's
+/// brightness gain (`glare.brightness`), so that dimming is not counted as negative glare.
 fn glare_only(sim: &Simulation) -> HdrImage {
     let composite = sim.world.resource::<Composite>();
     let source = sim.world.resource::<SourceFrame>();
     let m = composite.margin;
+    let g = composite.gain as f32;
     let (w, h) = composite.size;
     let mut only = HdrImage::new(w, h);
     for y in 0..h {
         for x in 0..w {
             let s = source.image.rgb[(y + m) * source.image.width + x + m];
             let o = composite.output.rgb[y * w + x];
-            only.rgb[y * w + x] = [o[0] - s[0], o[1] - s[1], o[2] - s[2]];
+            only.rgb[y * w + x] = [o[0] - g * s[0], o[1] - g * s[1], o[2] - g * s[2]];
         }
     }
     only
