@@ -184,11 +184,6 @@ impl WideLevel {
     pub fn kernels(&mut self, density: [&[f64]; 3]) {
         self.taps.kernels(density, &mut self.kernels);
     }
-
-    /// The kernel of channel `c` (after [`WideLevel::kernels`]).
-    pub fn kernel(&self, c: usize) -> &[f32] {
-        &self.kernels[c]
-    }
 }
 
 /// The two levels of the wide part for frames of fw × fh (margin included).

@@ -207,15 +207,6 @@ impl WidePsf {
             ..Default::default()
         }
     }
-
-    /// The near field's weight in channel c (0 R, 1 G, 2 B, 3 Y): 1 without a wide part.
-    pub fn near_weight(&self, c: usize) -> f64 {
-        if self.model.is_some() {
-            self.frame.near_weight(c)
-        } else {
-            1.0
-        }
-    }
 }
 
 /// Inserts the optics resources (grid, PSF, settings, plans) for `config` into `world`.
