@@ -92,7 +92,7 @@ pub fn sum_wide_scatter(psf: Res<Psf>, mut wide: ResMut<WidePsf>, parts: Scatter
         frame,
         scatterers,
     } = &mut *wide;
-    let (Some(model), Some(fill)) = (model.as_ref(), fill.as_deref()) else {
+    let (Some(model), Some(fill)) = (model.as_ref(), fill.as_ref()) else {
         return;
     };
     let radius = parts.collect(scatterers);

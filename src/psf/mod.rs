@@ -31,7 +31,7 @@ use crate::psf::czt::ScaledDft;
 use crate::psf::fft2::Fft2;
 use crate::psf::gsf::Gsf;
 use crate::psf::scatterers::Scatterer;
-use crate::psf::wide::{Halo, WideFrame, WideModel};
+use crate::psf::wide::{Fill, Halo, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
 use crate::spectral::spectrum::{
     SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,
@@ -172,8 +172,8 @@ impl PsfPlans {
 pub struct WidePsf {
     /// The model (None when `optics.wide_scatter` is off: the PSF is the near field alone).
     pub model: Option<WideModel>,
-    /// The CIE fill on the model's axis, made on the first frame.
-    pub fill: Option<Vec<f64>>,
+    /// The CIE fill on the model's axis, made on frame 0.
+    pub fill: Option<Fill>,
     /// This frame's wide part.
     pub frame: WideFrame,
     /// This frame's scatterers (a work list).

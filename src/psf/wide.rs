@@ -113,6 +113,15 @@ pub struct WideModel {
     ln_sin: Vec<f64>,
 }
 
+/// The fill to the CIE function on the model's axis (sr⁻¹), made once, with its energy ∫ F dΩ.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Fill {
+    /// F on the axis, sr⁻¹.
+    pub density: Vec<f64>,
+    /// ∫ F dΩ.
+    pub energy: f64,
+}
+
 /// One frame's wide part and the near field's share.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WideFrame {
@@ -285,9 +294,9 @@ impl WideModel {
     /// luminance of the model's own azimuthal mean (the structures' whole patterns, pupil rim included:
     /// [`WideModel::structures`] over the whole axis). Made from the eye's parts alone (not the FFT), so
     /// a run that skips frames makes the same fill.
-    pub fn fill(&self, modelled: &[f64]) -> Vec<f64> {
+    pub fn fill(&self, modelled: &[f64]) -> Fill {
         let smooth = self.smoothed(modelled);
-        (0..self.axis.n)
+        let density: Vec<f64> = (0..self.axis.n)
             .map(|j| {
                 let theta = self.axis.value(j);
                 if theta >= FILL_FROM_DEG {
@@ -296,7 +305,9 @@ impl WideModel {
                     0.0
                 }
             })
-            .collect()
+            .collect();
+        let energy = self.integrate(&density);
+        Fill { density, energy }
     }
 
     /// `f` averaged over ±[`FILL_SMOOTHING`] in ln θ, weighted by solid angle (so the smoothing keeps
@@ -323,11 +334,10 @@ impl WideModel {
         scatterers: &[Scatterer],
         pupil_radius_mm: f64,
         transmitted_mm2: f64,
-        fill: &[f64],
+        fill: &Fill,
         out: &mut WideFrame,
     ) {
-        let fill_energy = self.integrate(fill);
-        out.fill_energy = fill_energy;
+        out.fill_energy = fill.energy;
         for c in 0..4 {
             let mut d = std::mem::take(&mut out.density[c]);
             d.resize(self.axis.n, 0.0);
@@ -343,10 +353,10 @@ impl WideModel {
                 *v *= o;
             }
             out.structures[c] = self.integrate(&d);
-            for (v, f) in d.iter_mut().zip(fill) {
+            for (v, f) in d.iter_mut().zip(&fill.density) {
                 *v += f;
             }
-            out.energy[c] = out.structures[c] + fill_energy;
+            out.energy[c] = out.structures[c] + fill.energy;
             out.density[c] = d;
         }
     }
