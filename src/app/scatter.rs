@@ -172,15 +172,8 @@ pub fn calibrate(config: &Config, seconds: f64) -> Result<Calibration, Error> {
         let psf = sim.world.resource::<Psf>();
         let wide = sim.world.resource::<crate::psf::WidePsf>();
         let model = wide.model.as_ref().expect("wide scatter is on");
-        let m = sim
-            .world
-            .resource::<crate::psf::Optics>()
-            .xyz_to_rgb
-            .inverse();
-        let (wr, wg, wb) = (m.x_axis.y as f32, m.y_axis.y as f32, m.z_axis.y as f32);
-        let luminance: Vec<f32> = (0..psf.n * psf.n)
-            .map(|i| wr * psf.rgb[0][i] + wg * psf.rgb[1][i] + wb * psf.rgb[2][i])
-            .collect();
+        let xyz_to_rgb = sim.world.resource::<crate::psf::Optics>().xyz_to_rgb;
+        let luminance = crate::psf::luminance_plane(&psf.rgb, xyz_to_rgb);
         let profile = crate::psf::wide_maps::composite_profile(
             model,
             &wide.frame,

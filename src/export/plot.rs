@@ -18,15 +18,20 @@ type Panel<'a> = (&'a str, &'a str, Vec<(&'a str, RGBColor, Vec<(f64, f64)>)>);
 /// Plot width and height in pixels.
 pub const PLOT_SIZE: (u32, u32) = (1200, 960);
 
-/// Renders the state plot to PNG bytes.
-pub fn state_plot_png(states: &PlotEnvelope, path: &Path) -> Result<Vec<u8>, Error> {
+/// Registers the embedded font (once) and returns the error maker of a plot written to `path`.
+fn encoder(path: &Path) -> impl Fn(&dyn std::fmt::Display) -> Error + '_ {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
-    let encode = |e: &dyn std::fmt::Display| Error::Encode {
+    move |e: &dyn std::fmt::Display| Error::Encode {
         path: path.to_path_buf(),
         message: e.to_string(),
-    };
+    }
+}
+
+/// Renders the state plot to PNG bytes.
+pub fn state_plot_png(states: &PlotEnvelope, path: &Path) -> Result<Vec<u8>, Error> {
+    let encode = encoder(path);
     let (w, h) = PLOT_SIZE;
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {
@@ -114,13 +119,7 @@ pub type LogLine<'a> = (&'a str, RGBColor, bool, Vec<(f64, f64)>);
 /// A log–log plot of radial PSF profiles (angle in degrees against density in sr⁻¹) to PNG bytes: the
 /// `scatter-budget --plot` figure of the composite PSF against CIE 180.
 pub fn radial_plot_png(title: &str, lines: &[LogLine], path: &Path) -> Result<Vec<u8>, Error> {
-    REGISTER.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-    let encode = |e: &dyn std::fmt::Display| Error::Encode {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+    let encode = encoder(path);
     let (w, h) = (1200u32, 800u32);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {

@@ -240,10 +240,23 @@ pub fn scale_to_unit_sum(values: &mut [f32], total: f64) {
     }
 }
 
+/// The luminance weights of linear R, G and B: the Y row of RGB → XYZ (the inverse of `xyz_to_rgb`).
+pub fn luminance_weights(xyz_to_rgb: DMat3) -> [f64; 3] {
+    let m = xyz_to_rgb.inverse();
+    [m.x_axis.y, m.y_axis.y, m.z_axis.y]
+}
+
+/// The luminance plane of the colour PSF `rgb` (Y = wr R + wg G + wb B).
+pub fn luminance_plane(rgb: &[Vec<f32>; 3], xyz_to_rgb: DMat3) -> Vec<f32> {
+    let [wr, wg, wb] = luminance_weights(xyz_to_rgb).map(|w| w as f32);
+    (0..rgb[0].len())
+        .map(|i| wr * rgb[0][i] + wg * rgb[1][i] + wb * rgb[2][i])
+        .collect()
+}
+
 /// Scales the three RGB planes so their luminance (the Y row of RGB → XYZ) sums to 1.
 pub fn normalise_luminance(rgb: &mut [Vec<f32>; 3], xyz_to_rgb: DMat3) {
-    let m = xyz_to_rgb.inverse();
-    let (wr, wg, wb) = (m.x_axis.y, m.y_axis.y, m.z_axis.y);
+    let [wr, wg, wb] = luminance_weights(xyz_to_rgb);
     let sum = |p: &Vec<f32>| p.iter().map(|&v| f64::from(v)).sum::<f64>();
     let y = wr * sum(&rgb[0]) + wg * sum(&rgb[1]) + wb * sum(&rgb[2]);
     for plane in rgb.iter_mut() {
