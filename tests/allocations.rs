@@ -38,7 +38,7 @@ fn steady_state_frames_do_not_allocate() {
     let mut image = HdrImage::new(200, 120);
     image.rgb[60 * 200 + 100] = [1e5; 3];
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    let composite = eyeglare::export::glare_series::composite_for(
+    let composite = eyeglare::glare::composite::Composite::for_world(
         &mut sim.world,
         200,
         120,

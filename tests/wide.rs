@@ -7,7 +7,6 @@ mod common;
 use common::{clear_pupil, optics_sim};
 use eyeglare::Config;
 use eyeglare::config::Brightness;
-use eyeglare::export::glare_series::composite_for;
 use eyeglare::glare::composite::{Composite, SourceFrame};
 use eyeglare::psf::airy::{airy, airy_beyond, airy_density, bessel_j0, bessel_j1};
 use eyeglare::psf::scatterers::{Scatterer, channel_weights};
@@ -172,7 +171,7 @@ fn composite_world(
     let mut image = HdrImage::new(w, h);
     image.rgb[(h / 2) * w + w / 2] = [1e6, 1e6, 1e6];
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    let composite = composite_for(&mut sim.world, w, h, vfov, &config.glare, false);
+    let composite = Composite::for_world(&mut sim.world, w, h, vfov, &config.glare, false);
     sim.world.insert_resource(composite);
     for _ in 0..frames {
         sim.step();
@@ -286,7 +285,7 @@ fn retinal_brightness_follows_the_lids_and_a_blink_fades() {
         let mut image = HdrImage::new(96, 64);
         image.rgb.iter_mut().for_each(|p| *p = [10.0; 3]);
         sim.world.insert_resource(SourceFrame { image, margin: 0 });
-        let composite = composite_for(&mut sim.world, 96, 64, 20.0, &config.glare, false);
+        let composite = Composite::for_world(&mut sim.world, 96, 64, 20.0, &config.glare, false);
         sim.world.insert_resource(composite);
         sim.step();
         sim
@@ -321,7 +320,7 @@ fn retinal_brightness_follows_the_lids_and_a_blink_fades() {
     let mut image = HdrImage::new(32, 24);
     image.rgb.iter_mut().for_each(|p| *p = [10.0; 3]);
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    let composite = composite_for(&mut sim.world, 32, 24, 20.0, &blink.glare, false);
+    let composite = Composite::for_world(&mut sim.world, 32, 24, 20.0, &blink.glare, false);
     sim.world.insert_resource(composite);
     let mut gains = Vec::new();
     for _ in 0..300 {

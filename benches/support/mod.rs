@@ -99,7 +99,7 @@ pub fn frame_world_with(w: usize, h: usize, config: &Config) -> Simulation {
         };
     }
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    let composite = eyeglare::export::glare_series::composite_for(
+    let composite = eyeglare::glare::composite::Composite::for_world(
         &mut sim.world,
         w,
         h,

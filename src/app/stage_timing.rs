@@ -84,7 +84,7 @@ pub fn time_stages(
         };
     }
     sim.world.insert_resource(SourceFrame { image, margin: 0 });
-    let composite = crate::export::glare_series::composite_for(
+    let composite = crate::glare::composite::Composite::for_world(
         &mut sim.world,
         width,
         height,

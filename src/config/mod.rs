@@ -47,11 +47,13 @@ pub struct Config {
 }
 
 mod keys;
+mod lids;
 mod optics;
 mod parts;
 mod print;
 mod validate;
 
 pub use keys::{Allowed, KEYS, KeySpec};
+pub use lids::*;
 pub use optics::*;
 pub use parts::*;

@@ -126,7 +126,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
             crate::export::memory::check_fits(estimate, "apply")?;
         }
         insert_optics(&mut sim.world, &config, false)?;
-        let composite = composite_for(
+        let composite = Composite::for_world(
             &mut sim.world,
             width,
             height,
@@ -361,43 +361,4 @@ fn print_summary(
     for p in paths {
         println!("  {}", p.display());
     }
-}
-
-/// The composite stage for a world with optics (its PSF size, wide part and pupil): frames of
-/// `width` × `height` at vertical field `vfov_deg`; see [`Composite::new`].
-pub fn composite_for(
-    world: &mut bevy_ecs::world::World,
-    width: usize,
-    height: usize,
-    vfov_deg: f64,
-    glare: &crate::config::GlareConfig,
-    with_margin: bool,
-) -> Composite {
-    let (n, dpp) = {
-        let psf = world.resource::<Psf>();
-        (psf.n, psf.degrees_per_pixel)
-    };
-    let open_pupil = open_pupil_mm(world);
-    let wide = world.resource::<crate::psf::WidePsf>().model.clone();
-    Composite::new(
-        width,
-        height,
-        vfov_deg,
-        n,
-        dpp,
-        glare,
-        with_margin,
-        wide.as_ref(),
-        open_pupil,
-    )
-}
-
-/// The pupil's mean diameter in mm as spawned (the adapted open eye that `glare.brightness = "retinal"`
-/// refers to; 0 without a pupil).
-pub fn open_pupil_mm(world: &mut bevy_ecs::world::World) -> f64 {
-    world
-        .query::<&crate::eye::components::Pupil>()
-        .iter(world)
-        .next()
-        .map_or(0.0, |p| p.mean_diameter_mm)
 }

@@ -148,6 +148,42 @@ impl Composite {
     }
 }
 
+impl Composite {
+    /// The composite stage for a world with optics (its PSF size, its wide part and the pupil's mean
+    /// diameter as spawned, the adapted open eye of `glare.brightness = "retinal"`): frames of
+    /// `width` × `height` at vertical field `vfov_deg`; see [`Composite::new`].
+    pub fn for_world(
+        world: &mut World,
+        width: usize,
+        height: usize,
+        vfov_deg: f64,
+        glare: &GlareConfig,
+        with_margin: bool,
+    ) -> Self {
+        let (n, dpp) = {
+            let psf = world.resource::<crate::psf::Psf>();
+            (psf.n, psf.degrees_per_pixel)
+        };
+        let open_pupil = world
+            .query::<&crate::eye::components::Pupil>()
+            .iter(world)
+            .next()
+            .map_or(0.0, |p| p.mean_diameter_mm);
+        let wide = world.resource::<crate::psf::WidePsf>().model.clone();
+        Self::new(
+            width,
+            height,
+            vfov_deg,
+            n,
+            dpp,
+            glare,
+            with_margin,
+            wide.as_ref(),
+            open_pupil,
+        )
+    }
+}
+
 /// Scales each kernel channel to sum 1 (in f64; an all-zero channel stays zero).
 pub fn normalise_kernels(kernels: &mut [Vec<f32>; 3]) {
     for kernel in kernels.iter_mut() {
