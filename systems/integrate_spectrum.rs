@@ -1,16 +1,25 @@
-//! Reads `Psf::mono`, `Optics` and (exact mode) `ApertureGrid`; writes `Psf::rgb`, the colour PSF whose
-//! luminance sums to 1.
+//! Reads `Psf::mono`, `Optics` and `ApertureGrid`; writes `Psf::rgb`, the colour PSF whose luminance sums
+//! to 1.
 //!
-//! Scaled mode (default; Ritschel et al. 2009): RGB = M·Σᵢ wᵢ sᵢ² F₀(sᵢ x), sᵢ = λ₀/λᵢ (see `chromatic`).
-//! Exact mode: for each wavelength the field is rebuilt with λᵢ in the defocus phase and transformed by the
-//! centred scaled DFT with α = λ₀/λᵢ (see `czt`), which lands directly on the reference angular grid:
+//! Every spectral sample i has its own defocus phase coefficient aᵢ = π(D + ΔD(λᵢ))/λᵢ: the frame's
+//! defocus D plus the chromatic eye's ΔD (see `crate::spectral::lca`; zero with `optics.lca` off).
+//!
+//! Scaled mode (default; Ritschel et al. 2009): RGB = M·Σᵢ wᵢ sᵢ² F_b(sᵢ x), sᵢ = λ₀/λᵢ (see `chromatic`),
+//! where F_b is the unit-sum PSF of sample i's band b, the field t·exp(i a_b r²) transformed once per band.
+//! Each band is normalised to unit luminance and weighted by the luminance its samples carry (Σ wY times
+//! their footprint energies), so with one band this is the single rescaled FFT. Without chromatic
+//! aberration all samples share one band with the reference phase, which is `Psf::mono` itself.
+//! Exact mode: for each wavelength the field is rebuilt with aᵢ and transformed by the centred scaled DFT
+//! with α = λ₀/λᵢ (see `czt`), which lands directly on the reference angular grid:
 //! F_λ[K] = α²|Y[K]|²/(N² Σ|P|²), zero beyond the aperture's Nyquist angle (|K|·α > N/2).
 
 use bevy_ecs::prelude::*;
 
-use crate::aperture::{ApertureGrid, phase_coefficient, write_field};
+use crate::aperture::{ApertureGrid, max_phase_step, phase_coefficient, write_field};
 use crate::config::{Chromatic, ImageMode};
-use crate::psf::{Optics, Psf, PsfPlans, normalise_luminance};
+use crate::eye::resources::Warnings;
+use crate::psf::{Optics, Psf, PsfPlans, mono_psf, normalise_luminance};
+use crate::spectral::lca::{BAND_RIM_SPAN_RAD, plan_bands};
 
 /// The colour PSF of this frame.
 pub fn integrate_spectrum(
@@ -18,19 +27,133 @@ pub fn integrate_spectrum(
     grid: Res<ApertureGrid>,
     mut plans: ResMut<PsfPlans>,
     mut psf: ResMut<Psf>,
+    mut warnings: ResMut<Warnings>,
 ) {
     if optics.mono_only {
         return;
     }
+    let radius_mm = phase_radius(&optics, &grid);
+    sample_coefficients(&optics, &grid, radius_mm, &mut plans.coefficients);
+    if optics.lca_d.iter().any(|&d| d != 0.0) {
+        warn_chromatic_aliasing(
+            &optics,
+            &grid,
+            &plans.coefficients,
+            radius_mm,
+            &mut warnings,
+        );
+    }
     let Psf { mono, rgb, .. } = &mut *psf;
     match optics.chromatic {
         // Normalised inside (folded into the wavelength weights).
-        Chromatic::Scaled => plans.scaled.integrate(mono, rgb),
+        Chromatic::Scaled if plans.band_mono.is_empty() => plans.scaled.integrate(mono, rgb),
+        Chromatic::Scaled => banded(&grid, radius_mm, &mut plans, rgb),
         Chromatic::Exact => {
             exact(&optics, &grid, &mut plans, rgb);
             normalise_luminance(rgb, optics.xyz_to_rgb);
         }
     }
+}
+
+/// The radius (mm) at which the defocus phase is measured: the pupil's, or the grid's half-width when a
+/// user image replaces the aperture.
+fn phase_radius(optics: &Optics, grid: &ApertureGrid) -> f64 {
+    let replace = optics.user_image.is_some() && optics.image_mode == ImageMode::Replace;
+    if replace {
+        0.5 * grid.geometry.width_mm
+    } else {
+        0.5 * grid.pupil_diameter_mm
+    }
+}
+
+/// Each sample's phase coefficient aᵢ (rad/mm²): the frame's defocus (or the rim override) at λᵢ plus
+/// the chromatic eye's ΔD(λᵢ).
+fn sample_coefficients(optics: &Optics, grid: &ApertureGrid, radius_mm: f64, out: &mut [f64]) {
+    let rim = optics
+        .rim_phase_rad
+        .map(|rim| (rim, optics.reference_nm, radius_mm));
+    for ((a, sample), &lca) in out.iter_mut().zip(&optics.samples).zip(&optics.lca_d) {
+        *a = phase_coefficient(grid.defocus_d, sample.nm, rim)
+            + phase_coefficient(lca, sample.nm, None);
+    }
+}
+
+/// Warns once when samples carrying more than 1 % of the light (by X + Y + Z weight) alias: their phase
+/// steps by more than π/2 between grid samples at the pupil rim.
+fn warn_chromatic_aliasing(
+    optics: &Optics,
+    grid: &ApertureGrid,
+    coefficients: &[f64],
+    radius_mm: f64,
+    warnings: &mut Warnings,
+) {
+    if warnings.phase_aliasing {
+        return;
+    }
+    let dx = grid.geometry.spacing_mm();
+    let weight = |i: usize| optics.samples[i].xyz.element_sum().max(0.0);
+    let total: f64 = (0..optics.samples.len()).map(weight).sum();
+    let aliased: Vec<usize> = (0..coefficients.len())
+        .filter(|&i| max_phase_step(coefficients[i], radius_mm, dx) > std::f64::consts::FRAC_PI_2)
+        .collect();
+    let share: f64 = aliased.iter().map(|&i| weight(i)).sum::<f64>() / total.max(f64::MIN_POSITIVE);
+    if share > 0.01 {
+        warnings.phase_aliasing = true;
+        let longest = aliased
+            .iter()
+            .map(|&i| optics.samples[i].nm)
+            .fold(0.0, f64::max);
+        warnings.messages.push(format!(
+            "with the eye's chromatic aberration the defocus phase aliases at the pupil rim for wavelengths \
+             up to {longest:.0} nm ({:.1} % of the light) at {:.2} mm; use a larger aperture.grid or \
+             optics.lca = false",
+            100.0 * share,
+            2.0 * radius_mm
+        ));
+    }
+}
+
+/// The scaled mode with wavelength bands: one FFT per band, rescaled to its samples and summed as XYZ in
+/// `rgb`, converted and normalised after the last band.
+fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {
+    let g = grid.geometry;
+    let n = g.n;
+    for plane in rgb.iter_mut() {
+        plane.fill(0.0);
+    }
+    if grid.transmitted_mm2 <= 0.0 {
+        return;
+    }
+    let PsfPlans {
+        fft,
+        scaled,
+        work,
+        phase_x,
+        phase_y,
+        band_mono,
+        bands,
+        coefficients,
+        ..
+    } = plans;
+    plan_bands(coefficients, radius_mm, BAND_RIM_SPAN_RAD, bands);
+    let [r0, r1, ..] = grid.bbox;
+    let mut luminance = 0.0f64;
+    for band in bands.iter() {
+        // Rows outside the box stay untouched (mono_psf never reads them); the box's are rebuilt.
+        work[r0 * n..r1 * n].fill(Default::default());
+        write_field(
+            &g,
+            &grid.transmission,
+            band.a,
+            grid.bbox,
+            phase_x,
+            phase_y,
+            work,
+        );
+        mono_psf(fft, work, (r0, r1), band_mono);
+        luminance += scaled.accumulate_band(band.samples.clone(), band_mono, rgb);
+    }
+    scaled.finish_bands(rgb, luminance);
 }
 
 fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {
@@ -48,6 +171,7 @@ fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [
         phase_x,
         phase_y,
         xyz,
+        coefficients,
         ..
     } = plans;
     for plane in xyz.iter_mut() {
@@ -59,18 +183,13 @@ fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [
         }
         return;
     }
-    let replace = optics.user_image.is_some() && optics.image_mode == ImageMode::Replace;
-    let phase_radius = if replace {
-        0.5 * g.width_mm
-    } else {
-        0.5 * grid.pupil_diameter_mm
-    };
-    for (sample, dft) in optics.samples.iter().zip(exact.iter_mut()) {
-        // The field at this wavelength: λ in the defocus phase.
-        let rim = optics
-            .rim_phase_rad
-            .map(|rim| (rim, optics.reference_nm, phase_radius));
-        let a = phase_coefficient(grid.defocus_d, sample.nm, rim);
+    for ((sample, dft), &a) in optics
+        .samples
+        .iter()
+        .zip(exact.iter_mut())
+        .zip(coefficients.iter())
+    {
+        // The field at this wavelength: its own defocus phase.
         work.fill(Default::default());
         write_field(&g, &grid.transmission, a, grid.bbox, phase_x, phase_y, work);
         dft.transform(work);

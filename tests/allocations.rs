@@ -53,8 +53,9 @@ fn steady_state_frames_do_not_allocate() {
     }
     // Driven from outside rayon's pool, each parallel section injects a job into the pool's global queue,
     // whose blocks (63 jobs each) are allocated by crossbeam as it fills: with the frame's parallel
-    // sections (FFT rows, column gathers, power, footprints, gains, spectral rows, convolution) about one
-    // allocation per 9 frames (measured 0.11 per frame), far below one per frame.
+    // sections (FFT rows, column gathers, power, footprints, gains, spectral rows, convolution), about
+    // ten of them per wavelength band and the eye's chromatic aberration giving about 20 bands per frame,
+    // that is about 3 allocations per frame (3.4 measured), of blocks the queue then frees.
     let frames = 100;
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for _ in 0..frames {
@@ -79,9 +80,8 @@ fn steady_state_frames_do_not_allocate() {
     println!(
         "allocations per steady-state frame: {outside} driven from outside the pool, {inside} inside it"
     );
-    // From outside the pool, rayon's injector allocates a block per 63 injected jobs: about one per 3
-    // frames with the wide part's levels.
-    assert!(outside <= 0.5, "{outside} allocations per frame");
+    // From outside the pool, rayon's injector allocates a block per 63 injected jobs (see above).
+    assert!(outside <= 5.0, "{outside} allocations per frame");
     assert!(
         inside == 0.0,
         "{inside} allocations per frame inside the pool"

@@ -128,7 +128,9 @@ fn every_psf_sums_to_one() {
 
 #[test]
 fn longer_wavelengths_spread_wider() {
-    let config = clear_pupil(3.0, 256, 15.0);
+    // Diffraction alone (no chromatic aberration, whose blue defocus would spread blue wider).
+    let mut config = clear_pupil(3.0, 256, 15.0);
+    config.optics.lca = false;
     let sim = optics_sim(&config, false);
     let psf = sim.world.resource::<Psf>();
     let (r, b) = (
@@ -183,8 +185,10 @@ fn equal_energy_is_achromatic_and_d65_is_white() {
 
 #[test]
 fn scaled_integration_equals_its_naive_oracle() {
+    // One band: without chromatic aberration every wavelength rescales `Psf::mono`.
     let mut config = Config::default();
     config.aperture.grid = 96;
+    config.optics.lca = false;
     let sim = optics_sim(&config, false);
     let psf = sim.world.resource::<Psf>();
     let optics = sim.world.resource::<Optics>();
@@ -204,6 +208,145 @@ fn scaled_integration_equals_its_naive_oracle() {
         max_err / peak < 1e-4,
         "max error {:.2e} of peak",
         max_err / peak
+    );
+}
+
+/// Thibos et al. 1992's chromatic difference of refraction, written out here (independent of the crate's).
+fn thibos_d(nm: f64) -> f64 {
+    1.68524 - 633.46 / (nm - 214.102)
+}
+
+/// The field t·exp(i a r²) of `grid`'s transmission (a in rad/mm²), built here in f64.
+fn field_of(grid: &ApertureGrid, a: f64) -> Vec<Complex32> {
+    let n = grid.geometry.n;
+    let dx = grid.geometry.spacing_mm();
+    let h = n as f64 / 2.0;
+    let mut field = vec![Complex32::new(0.0, 0.0); n * n];
+    for r in 0..n {
+        for k in 0..n {
+            let (x, y) = ((k as f64 - h) * dx, (r as f64 - h) * dx);
+            let t = f64::from(grid.transmission[r * n + k]);
+            let phase = a * (x * x + y * y);
+            field[r * n + k] = Complex32::new((t * phase.cos()) as f32, (t * phase.sin()) as f32);
+        }
+    }
+    field
+}
+
+#[test]
+fn banded_scaled_integration_equals_its_oracle() {
+    // With chromatic aberration: every band's field built here, transformed, rescaled by the naive
+    // oracle to the band's wavelengths, summed and normalised.
+    use eyeglare::spectral::lca::{BAND_RIM_SPAN_RAD, Band, plan_bands};
+    let mut config = Config::default();
+    config.aperture.grid = 96;
+    let sim = optics_sim(&config, false);
+    let (psf, optics, grid) = (
+        sim.world.resource::<Psf>(),
+        sim.world.resource::<Optics>(),
+        sim.world.resource::<ApertureGrid>(),
+    );
+    let n = 96;
+    let radius = 0.5 * grid.pupil_diameter_mm;
+    let a: Vec<f64> = optics
+        .samples
+        .iter()
+        .map(|s| {
+            let d = grid.defocus_d + thibos_d(s.nm) - thibos_d(575.0);
+            std::f64::consts::PI * d * 1e3 / s.nm
+        })
+        .collect();
+    let mut bands: Vec<Band> = Vec::new();
+    plan_bands(&a, radius, BAND_RIM_SPAN_RAD, &mut bands);
+    assert!(bands.len() > 10, "{} bands at {radius:.2} mm", bands.len());
+    let mut xyz = [vec![0.0f64; n * n], vec![0.0; n * n], vec![0.0; n * n]];
+    for band in &bands {
+        let mut field = field_of(grid, band.a);
+        Fft2::new(n).forward(&mut field);
+        let total: f64 = field.iter().map(|z| f64::from(z.norm_sqr())).sum();
+        let mut mono = vec![0.0f32; n * n];
+        for r in 0..n {
+            for k in 0..n {
+                let z = field[((r + n / 2) % n) * n + (k + n / 2) % n];
+                mono[r * n + k] = (f64::from(z.norm_sqr()) / total) as f32;
+            }
+        }
+        let part = rescale_naive(&mono, n, 575.0, &optics.samples[band.samples.clone()]);
+        for c in 0..3 {
+            for (o, v) in xyz[c].iter_mut().zip(&part[c]) {
+                *o += v;
+            }
+        }
+    }
+    let y_total: f64 = xyz[1].iter().sum();
+    let peak = psf.rgb[1].iter().cloned().fold(0.0f32, f32::max) as f64;
+    let mut max_err: f64 = 0.0;
+    for i in 0..n * n {
+        let rgb = optics.xyz_to_rgb * glam::DVec3::new(xyz[0][i], xyz[1][i], xyz[2][i]) / y_total;
+        for (c, v) in [rgb.x, rgb.y, rgb.z].into_iter().enumerate() {
+            max_err = max_err.max((f64::from(psf.rgb[c][i]) - v).abs());
+        }
+    }
+    println!(
+        "{} bands: max error {:.2e} of peak",
+        bands.len(),
+        max_err / peak
+    );
+    assert!(
+        max_err / peak < 1e-3,
+        "max error {:.2e} of peak",
+        max_err / peak
+    );
+}
+
+#[test]
+fn the_450_nm_psf_has_the_chromatic_eyes_defocus() {
+    // A 6 mm pupil focused at 575 nm: at 450 nm the chromatic eye is ΔD = R(450) − R(575) ≈ −0.93 D
+    // myopic. The PSF eyeglare computes for 450 nm light (scaled mode, and exact mode) has the second
+    // moment of the chirp-z PSF of that defocus (built here) within 5 %; without the aberration it is far
+    // from it.
+    let n = 512;
+    let moment_of = |lca: bool, chromatic: Chromatic| {
+        let mut config = clear_pupil(6.0, n as u32, 10.0);
+        config.optics.wavelengths = 1;
+        config.optics.min_nm = 450.0;
+        config.optics.max_nm = 450.0;
+        config.optics.lca = lca;
+        config.optics.chromatic = chromatic;
+        let sim = optics_sim(&config, false);
+        let psf = sim.world.resource::<Psf>();
+        let optics = sim.world.resource::<Optics>();
+        second_moment(
+            &eyeglare::psf::luminance_plane(&psf.rgb, optics.xyz_to_rgb),
+            n,
+        )
+    };
+    let oracle = {
+        let config = clear_pupil(6.0, n as u32, 10.0);
+        let sim = optics_sim(&config, true);
+        let grid = sim.world.resource::<ApertureGrid>();
+        let d = thibos_d(450.0) - thibos_d(575.0);
+        let mut field = field_of(grid, std::f64::consts::PI * d * 1e3 / 450.0);
+        ScaledDft::new(n, 575.0 / 450.0).transform(&mut field);
+        let plane: Vec<f32> = field.iter().map(|z| z.norm_sqr()).collect();
+        second_moment(&plane, n)
+    };
+    let scaled = moment_of(true, Chromatic::Scaled);
+    let exact = moment_of(true, Chromatic::Exact);
+    let without = moment_of(false, Chromatic::Scaled);
+    println!(
+        "450 nm second moment (px²): scaled {scaled:.2}, exact {exact:.2}, chirp-z oracle {oracle:.2}, \
+         without LCA {without:.2}"
+    );
+    for (what, m) in [("scaled", scaled), ("exact", exact)] {
+        assert!(
+            (m / oracle - 1.0).abs() < 0.05,
+            "{what} {m:.2} vs {oracle:.2}"
+        );
+    }
+    assert!(
+        without < 0.5 * oracle,
+        "without LCA {without:.2} vs {oracle:.2}"
     );
 }
 

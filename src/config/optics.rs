@@ -88,6 +88,9 @@ pub struct OpticsConfig {
     pub blackbody_k: f64,
     /// Spectrum CSV (wavelength_nm, value) for spectrum = "csv". Default unset.
     pub spectrum_file: Option<String>,
+    /// Longitudinal chromatic aberration: each wavelength's defocus carries the chromatic eye's ΔD(λ)
+    /// (Thibos et al. 1992), referenced to `reference_nm`. Default true.
+    pub lca: bool,
     /// Add the scatter beyond the grid's window (the wide part: small structures' own diffraction and
     /// the CIE 180 glare spread function). Default true.
     pub wide_scatter: bool,
@@ -106,6 +109,7 @@ impl Default for OpticsConfig {
             spectrum: SpectrumKind::EqualEnergy,
             blackbody_k: 6500.0,
             spectrum_file: None,
+            lca: true,
             wide_scatter: true,
             wide_field_deg: 60.0,
         }

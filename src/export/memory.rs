@@ -5,7 +5,8 @@
 //! The estimate counts the per-run buffers: the aperture grid (transmission, field, static map: 16 B per
 //! sample), the PSF planes and plans (mono, RGB, FFT work, chromatic scratch and summed-area table: about
 //! 56 B per sample, plus 24 B per sample for the exact mode's XYZ planes and 16 B per sample and
-//! wavelength for its chirp-z plans), the frame with its margin (source, bright and convolved planes:
+//! wavelength for its chirp-z plans; 4 B per sample for the scaled mode's band PSF with chromatic
+//! aberration), the frame with its margin (source, bright and convolved planes:
 //! 36 B per pixel), the convolver (3 channels × 2 spectra of (W_pad/2 + 1) × H_pad complex: 48 B per padded
 //! half-pixel) and the rendered scene (about 200 B per triangle for triangles, BVH and prepared copies).
 
@@ -23,6 +24,8 @@ pub fn estimate_bytes(
     let mut bytes = samples * 16 + samples * 56;
     if config.optics.chromatic == Chromatic::Exact {
         bytes += samples * 24 + samples * 16 * u64::from(config.optics.wavelengths);
+    } else if config.optics.lca {
+        bytes += samples * 4;
     }
     if let Some((w, h, m)) = frame {
         let (fw, fh) = ((w + 2 * m) as u64, (h + 2 * m) as u64);

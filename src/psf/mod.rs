@@ -33,6 +33,7 @@ use crate::psf::gsf::Gsf;
 use crate::psf::scatterers::Scatterer;
 use crate::psf::wide::{Fill, Halo, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
+use crate::spectral::lca::{Band, chromatic_defocus_d};
 use crate::spectral::spectrum::{
     SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,
 };
@@ -92,6 +93,9 @@ pub struct Optics {
     pub user_image: Option<Vec<f32>>,
     /// Skip the colour PSF (mono only).
     pub mono_only: bool,
+    /// Per spectral sample, the chromatic eye's extra refractive error ΔD(λ) = R(λ) − R(λ₀), diopters
+    /// (all zero with `optics.lca` off; see [`crate::spectral::lca`]).
+    pub lca_d: Vec<f64>,
 }
 
 impl Optics {
@@ -107,7 +111,18 @@ impl Optics {
             )?),
             None => None,
         };
+        let lca_d = samples
+            .iter()
+            .map(|s| {
+                if config.optics.lca {
+                    chromatic_defocus_d(s.nm, config.optics.reference_nm)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         Ok(Self {
+            lca_d,
             reference_nm: config.optics.reference_nm,
             chromatic: config.optics.chromatic,
             samples,
@@ -137,6 +152,12 @@ pub struct PsfPlans {
     pub phase_y: Vec<Complex32>,
     /// XYZ accumulators for the exact mode.
     pub xyz: [Vec<f32>; 3],
+    /// One band's monochromatic PSF (scaled mode with several bands).
+    pub band_mono: Vec<f32>,
+    /// This frame's wavelength bands and the samples' phase coefficients (work lists).
+    pub bands: Vec<Band>,
+    /// Per sample, this frame's defocus phase coefficient, rad/mm².
+    pub coefficients: Vec<f64>,
 }
 
 impl PsfPlans {
@@ -150,6 +171,8 @@ impl PsfPlans {
                 .collect(),
             Chromatic::Scaled => Vec::new(),
         };
+        let banded =
+            optics.chromatic == Chromatic::Scaled && optics.lca_d.iter().any(|&d| d != 0.0);
         Self {
             fft: Fft2::new(n),
             scaled: ScaledChromatic::new(
@@ -163,6 +186,9 @@ impl PsfPlans {
             phase_x: vec![Complex32::new(0.0, 0.0); n],
             phase_y: vec![Complex32::new(0.0, 0.0); n],
             xyz: [vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]],
+            band_mono: if banded { vec![0.0; n * n] } else { Vec::new() },
+            bands: Vec::new(),
+            coefficients: vec![0.0; optics.samples.len()],
         }
     }
 }

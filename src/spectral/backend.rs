@@ -75,7 +75,7 @@ impl RowBackend {
         mono: &[f32],
         maps: &[AxisMap],
         weights: &[[f32; 3]],
-        m: &[[f32; 3]; 3],
+        m: Option<&[[f32; 3]; 3]>,
         xyz: [&mut [f32]; 3],
         scratch: &mut [f32],
     ) {

@@ -117,39 +117,103 @@ impl ScaledChromatic {
     /// Yᵢ = wᵢ,Y gᵢ sᵢ² Σ F₀ A A of luminance (the Y row of RGB → XYZ undoes M), so the weights are divided
     /// by Σᵢ Yᵢ before any pixel is touched.
     pub fn integrate(&mut self, mono: &[f32], rgb: &mut [Vec<f32>; 3]) {
-        let n = self.n;
-        // Per-wavelength energy gains (the quadratic forms in parallel over wavelengths; deterministic:
-        // each is one fixed sum).
-        self.boxes
-            .energies(mono, n, &self.maps, &mut self.footprints);
-        sampled_energies(
-            self.backend,
-            mono,
-            n,
-            &self.maps,
-            &mut self.terms,
-            &mut self.sampled,
-        );
-        let mut luminance = 0.0f64;
-        for (((g, map), &sampled), &footprint) in self
-            .gains
-            .iter_mut()
-            .zip(&self.maps)
-            .zip(&self.sampled)
-            .zip(&self.footprints)
-        {
-            let gain = energy_gain(map, sampled, footprint);
-            *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
-            luminance += f64::from(g[1]) * sampled;
-        }
+        let all = 0..self.maps.len();
+        let luminance = self.gains(all.clone(), mono);
         if luminance > 0.0 {
             for g in &mut self.gains {
                 *g = g.map(|w| (f64::from(w) / luminance) as f32);
             }
         }
-        let (maps, weights, m, backend) = (&self.maps, &self.gains, &self.xyz_to_rgb, self.backend);
-        let [r_out, g_out, b_out] = rgb;
-        // R, G and B rows accumulate X, Y and Z, converted in place at the end of each row.
+        let m = self.xyz_to_rgb;
+        self.rows(all, mono, rgb, Some(&m));
+    }
+
+    /// Adds `mono` rescaled to the wavelengths `band` (indices into the samples) to the XYZ planes `xyz`,
+    /// unnormalised, and returns the luminance it added: Σᵢ wᵢ,Y·(footprint energy)ᵢ, so bands of unit-sum
+    /// PSFs weigh what their wavelengths carry (see [`crate::spectral::lca`]). After the last band,
+    /// [`ScaledChromatic::finish_bands`] converts and normalises.
+    pub fn accumulate_band(
+        &mut self,
+        band: std::ops::Range<usize>,
+        mono: &[f32],
+        xyz: &mut [Vec<f32>; 3],
+    ) -> f64 {
+        let luminance = self.gains(band.clone(), mono);
+        self.rows(band, mono, xyz, None);
+        luminance
+    }
+
+    /// Turns the XYZ planes summed by [`ScaledChromatic::accumulate_band`] into RGB in place, divided by
+    /// the bands' total luminance (all zero stays zero).
+    pub fn finish_bands(&self, planes: &mut [Vec<f32>; 3], luminance: f64) {
+        let inv = if luminance > 0.0 {
+            (1.0 / luminance) as f32
+        } else {
+            0.0
+        };
+        let (n, m) = (self.n, &self.xyz_to_rgb);
+        let [xs, ys, zs] = planes;
+        xs.par_chunks_mut(n)
+            .zip(ys.par_chunks_mut(n))
+            .zip(zs.par_chunks_mut(n))
+            .for_each(|((xs, ys), zs)| {
+                for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
+                    let (x, y, z) = (*r * inv, *g * inv, *b * inv);
+                    *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;
+                    *g = m[1][0] * x + m[1][1] * y + m[1][2] * z;
+                    *b = m[2][0] * x + m[2][1] * y + m[2][2] * z;
+                }
+            });
+    }
+
+    /// This frame's energy gains of the wavelengths `band` for `mono` (the quadratic forms in parallel
+    /// over wavelengths; deterministic: each is one fixed sum) into their weights, unnormalised; returns
+    /// the luminance they carry, Σ wY·footprint.
+    fn gains(&mut self, band: std::ops::Range<usize>, mono: &[f32]) -> f64 {
+        let n = self.n;
+        self.boxes.energies(
+            mono,
+            n,
+            &self.maps,
+            band.clone(),
+            &mut self.footprints[band.clone()],
+        );
+        let maps = &self.maps[band.clone()];
+        sampled_energies(
+            self.backend,
+            mono,
+            n,
+            maps,
+            &mut self.terms[..n * band.len()],
+            &mut self.sampled[band.clone()],
+        );
+        let mut luminance = 0.0f64;
+        for (((g, map), &sampled), &footprint) in self.gains[band.clone()]
+            .iter_mut()
+            .zip(maps)
+            .zip(&self.sampled[band.clone()])
+            .zip(&self.footprints[band])
+        {
+            let gain = energy_gain(map, sampled, footprint);
+            *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
+            // With its gain each wavelength carries wY times its footprint energy.
+            luminance += f64::from(g[1]) * sampled;
+        }
+        luminance
+    }
+
+    /// The rows of the wavelengths `band` into `planes`: RGB overwritten with `m`, or XYZ added without.
+    fn rows(
+        &mut self,
+        band: std::ops::Range<usize>,
+        mono: &[f32],
+        planes: &mut [Vec<f32>; 3],
+        m: Option<&[[f32; 3]; 3]>,
+    ) {
+        let n = self.n;
+        let (maps, weights, backend) = (&self.maps[band.clone()], &self.gains[band], self.backend);
+        let [r_out, g_out, b_out] = planes;
+        // R, G and B rows accumulate X, Y and Z (converted in place at the end of each row with `m`).
         r_out
             .par_chunks_mut(n)
             .zip(g_out.par_chunks_mut(n))
@@ -189,7 +253,17 @@ mod tests {
         let [a, b, c] = &mut out[..] else {
             unreachable!()
         };
-        integrate_row_body(g, row, n, mono, maps, &weights, &m, [a, b, c], &mut scratch);
+        integrate_row_body(
+            g,
+            row,
+            n,
+            mono,
+            maps,
+            &weights,
+            Some(&m),
+            [a, b, c],
+            &mut scratch,
+        );
         out.concat().iter().map(|v| v.to_bits()).collect()
     }
 
@@ -286,7 +360,7 @@ mod tests {
             .collect();
         let mut boxes = Footprints::new(n, &maps);
         let mut fast = vec![0.0; maps.len()];
-        boxes.energies(&mono, n, &maps, &mut fast);
+        boxes.energies(&mono, n, &maps, 0..maps.len(), &mut fast);
         for (map, &fast) in maps.iter().zip(&fast) {
             let direct = footprint_energy(map, &mono, n);
             assert!(

@@ -126,8 +126,16 @@ impl Footprints {
         Self { edges, at, prefix }
     }
 
-    /// The footprint energy of each map of `maps` (in order) for this frame's `mono`, into `out`.
-    pub(crate) fn energies(&mut self, mono: &[f32], n: usize, maps: &[AxisMap], out: &mut [f64]) {
+    /// The footprint energy of each map of `maps[range]` (in order) for this frame's `mono`, into `out`
+    /// (`maps` is the list the tables were made for).
+    pub(crate) fn energies(
+        &mut self,
+        mono: &[f32],
+        n: usize,
+        maps: &[AxisMap],
+        range: std::ops::Range<usize>,
+        out: &mut [f64],
+    ) {
         let edges = &self.edges;
         let e = edges.len();
         if e == 0 {
@@ -145,7 +153,11 @@ impl Footprints {
                     prefix[k + 1] = run;
                 }
             });
-        for ((energy, map), &(ea, eb)) in out.iter_mut().zip(maps).zip(&self.at) {
+        for ((energy, map), &(ea, eb)) in out
+            .iter_mut()
+            .zip(&maps[range.clone()])
+            .zip(&self.at[range])
+        {
             let (a, b) = map.footprint;
             *energy = (a..b)
                 .map(|i| self.prefix[i * e + eb] - self.prefix[i * e + ea])

@@ -1,10 +1,12 @@
 //! From one monochromatic PSF to the colour PSF: the light's spectrum and the CIE 1931 observer binned over
 //! the wavelengths ([`spectrum`]), and the per-wavelength rescaling integrated into linear RGB
 //! ([`chromatic`]): its index tables ([`maps`]), its row loops written once ([`rows`]) with SIMD gathers
-//! ([`simd`]) in the build [`backend`] picks once per plan, and the naive oracle ([`naive`]).
+//! ([`simd`]) in the build [`backend`] picks once per plan, and the naive oracle ([`naive`]); the eye's longitudinal chromatic aberration and the
+//! wavelength bands that are transformed once each ([`lca`]).
 
 pub mod backend;
 pub mod chromatic;
+pub mod lca;
 pub mod maps;
 pub mod naive;
 pub mod rows;

@@ -71,8 +71,10 @@ impl RowGather for Portable {
 }
 
 /// One output row of [`crate::spectral::chromatic::ScaledChromatic::integrate`] with the given gather:
-/// every wavelength's bilinear sample of `mono` accumulated as XYZ into `xyz` (three rows of N), then
-/// converted to RGB in place. `scratch` (N + [`BLEND_PAD`]) holds the vertically blended source row.
+/// every wavelength's bilinear sample of `mono` accumulated as XYZ into `xyz` (three rows of N). With
+/// `m` = Some(M) the rows are cleared first and converted to RGB (M·XYZ) in place at the end; with None
+/// the XYZ is added to what they hold (the wavelength bands, converted once after the last).
+/// `scratch` (N + [`BLEND_PAD`]) holds the vertically blended source row.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate_row_body<G: RowGather>(
@@ -82,14 +84,16 @@ pub(crate) fn integrate_row_body<G: RowGather>(
     mono: &[f32],
     maps: &[AxisMap],
     weights: &[[f32; 3]],
-    m: &[[f32; 3]; 3],
+    m: Option<&[[f32; 3]; 3]>,
     xyz: [&mut [f32]; 3],
     scratch: &mut [f32],
 ) {
     let [xs, ys, zs] = xyz;
-    xs.fill(0.0);
-    ys.fill(0.0);
-    zs.fill(0.0);
+    if m.is_some() {
+        xs.fill(0.0);
+        ys.fill(0.0);
+        zs.fill(0.0);
+    }
     let blend = &mut scratch[..n + BLEND_PAD];
     for (map, &w) in maps.iter().zip(weights) {
         if row < map.lo || row >= map.hi {
@@ -117,6 +121,9 @@ pub(crate) fn integrate_row_body<G: RowGather>(
             [&mut xs[lo..hi], &mut ys[lo..hi], &mut zs[lo..hi]],
         );
     }
+    let Some(m) = m else {
+        return;
+    };
     for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
         let (x, y, z) = (*r, *g, *b);
         *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;

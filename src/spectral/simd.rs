@@ -51,7 +51,7 @@ macro_rules! simd_build {
                 mono: &[f32],
                 maps: &[AxisMap],
                 weights: &[[f32; 3]],
-                m: &[[f32; 3]; 3],
+                m: Option<&[[f32; 3]; 3]>,
                 xyz: [&mut [f32]; 3],
                 scratch: &mut [f32],
             ) {
@@ -64,7 +64,7 @@ macro_rules! simd_build {
                     mono: &[f32],
                     maps: &[AxisMap],
                     weights: &[[f32; 3]],
-                    m: &[[f32; 3]; 3],
+                    m: Option<&[[f32; 3]; 3]>,
                     xyz: [&mut [f32]; 3],
                     scratch: &mut [f32],
                 ) {
