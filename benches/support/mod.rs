@@ -68,7 +68,12 @@ pub fn pool(threads: usize) -> rayon::ThreadPool {
 
 /// The default eye with an `n`² grid and `wavelengths` samples, optics inserted, a few frames in.
 pub fn eye(n: u32, wavelengths: u32) -> Simulation {
-    let mut config = Config::default();
+    eye_with(n, wavelengths, &Config::default())
+}
+
+/// [`eye`] with a given config (e.g. without chromatic aberration, the side-by-side baseline).
+pub fn eye_with(n: u32, wavelengths: u32, config: &Config) -> Simulation {
+    let mut config = config.clone();
     config.aperture.grid = n;
     config.optics.wavelengths = wavelengths;
     let mut sim = Simulation::new(&config);

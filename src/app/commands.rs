@@ -159,12 +159,16 @@ pub(super) fn scatter_budget(args: &BudgetArgs) -> Result<(), Error> {
             c.eye.pigmentation, cal.frames
         );
         println!(
-            "{:>8} {:>12} {:>12} {:>7}",
-            "angle", "eyeglare", "CIE 180", "ratio"
+            "{:>8} {:>12} {:>12} {:>7} {:>9}",
+            "angle", "eyeglare", "CIE 180", "ratio", "CIE fill"
         );
         for t in [0.1, 0.3, 0.5, 1.0, 2.0, 3.5, 5.0, 10.0, 20.0, 30.0, 60.0] {
             let (e, g) = (cal.at(t), cal.axis.interpolate(&cal.cie, t));
-            println!("{t:>7}° {e:>12.4e} {g:>12.4e} {:>7.3}", e / g);
+            println!(
+                "{t:>7}° {e:>12.4e} {g:>12.4e} {:>7.3} {:>8.1}%",
+                e / g,
+                100.0 * cal.fill_share(t)
+            );
         }
         for t in [1.0, 3.0, 10.0] {
             println!(

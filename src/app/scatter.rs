@@ -121,6 +121,8 @@ pub struct Calibration {
     pub profile: Vec<f64>,
     /// The normalised CIE 180 GSF on the axis, sr⁻¹.
     pub cie: Vec<f64>,
+    /// The CIE fill F on the axis, sr⁻¹ (what the modelled parts do not scatter).
+    pub fill: Vec<f64>,
     /// The wide model (for its integrals).
     pub model: crate::psf::wide::WideModel,
     /// Frames averaged.
@@ -151,6 +153,11 @@ impl Calibration {
             })
             .collect();
         self.model.integrate(&masked)
+    }
+
+    /// The share of the composite's density at `theta_deg` that is the CIE fill (the rest is modelled).
+    pub fn fill_share(&self, theta_deg: f64) -> f64 {
+        self.axis.interpolate(&self.fill, theta_deg) / self.at(theta_deg).max(f64::MIN_POSITIVE)
     }
 
     /// The composite's density at `theta_deg`, sr⁻¹ (interpolated).
@@ -197,10 +204,15 @@ pub fn calibrate(config: &Config, seconds: f64) -> Result<Calibration, Error> {
     let cie = (0..model.axis.n)
         .map(|j| model.gsf.density_sr(model.axis.value(j)))
         .collect();
+    let fill = wide
+        .fill
+        .as_ref()
+        .map_or_else(|| vec![0.0; model.axis.n], |f| f.density.clone());
     Ok(Calibration {
         axis: model.axis.clone(),
         profile,
         cie,
+        fill,
         model,
         frames,
     })

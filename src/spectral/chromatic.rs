@@ -1,4 +1,6 @@
 //! The chromatic PSF from one monochromatic PSF (Ritschel et al. 2009, *Temporal Glare*, §5).
+//! With the eye's chromatic aberration each band of wavelengths has its own monochromatic PSF, summed
+//! by [`ScaledChromatic::accumulate_band`] (see [`crate::spectral::lca`]); the rule below holds per band.
 //!
 //! The mono PSF F₀ is computed at λ₀ on an angular grid of spacing λ₀/L. At λ the pattern is
 //!   F_λ(x) = s²·F₀(s·x),   s = λ₀/λ,
