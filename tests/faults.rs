@@ -94,8 +94,8 @@ fn psf_killed_at_random_moments_then_resumed_is_byte_identical() {
     let expected = files(&reference);
     assert_eq!(
         expected.len(),
-        2 * frames as usize + 3,
-        "EXR + PNG per frame, csv, plot, json"
+        2 * frames as usize + 4,
+        "EXR + PNG per frame, csv, plot, json, preview"
     );
 
     // Kill moments drawn from a fixed LCG over the length of a full run.

@@ -699,7 +699,13 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
         // agree with it to the tail beyond the square); so the bound is 1.005, not 1.
         assert!(whole > 0.985 && whole < 1.005, "{c}: {whole}");
     }
-    for f in ["psf_0000.png", "state.csv", "state.png", "run.json"] {
+    for f in [
+        "psf_0000.png",
+        "state.csv",
+        "state.png",
+        "run.json",
+        "preview.gif",
+    ] {
         assert!(dir.join(f).exists(), "{f}");
     }
     let run: serde_json::Value =

@@ -129,6 +129,41 @@ fn resume_after_kill_and_shards_are_byte_identical() {
         assert_eq!(na, nb);
         assert!(a == b, "{na} differs after kill and resume");
     }
+    // Every sequence leaves an animated preview of its frames at its frame rate; the resumed run's is the
+    // reference's, byte for byte.
+    let gif = |d: &Path| std::fs::read(d.join("preview.gif")).unwrap();
+    assert!(
+        gif(&reference) == gif(&killed),
+        "preview.gif differs after resume"
+    );
+    {
+        use image::AnimationDecoder;
+        let decoder =
+            image::codecs::gif::GifDecoder::new(std::io::Cursor::new(gif(&reference))).unwrap();
+        let shown: Vec<image::Frame> = decoder.into_frames().collect::<Result<_, _>>().unwrap();
+        assert_eq!(shown.len(), 60);
+        // 24 fps: 4 cs per frame.
+        assert_eq!(shown[0].delay().numer_denom_ms(), (40, 1));
+        let first = image::open(reference.join("frame_0000.png"))
+            .unwrap()
+            .into_rgb8();
+        let gif0 = shown[0].buffer();
+        assert_eq!(gif0.dimensions(), first.dimensions());
+        let diff: f64 = first
+            .pixels()
+            .zip(gif0.pixels())
+            .map(|(a, b)| {
+                (0..3)
+                    .map(|c| (f64::from(a[c]) - f64::from(b[c])).abs())
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / (3.0 * f64::from(first.width() * first.height()));
+        assert!(
+            diff < 6.0,
+            "the GIF's first frame is {diff:.2} codes off frame_0000.png"
+        );
+    }
     // No temporary files remain.
     assert!(
         std::fs::read_dir(&killed)
@@ -305,5 +340,115 @@ fn outputs_do_not_depend_on_the_thread_count() {
     for ((na, a), (_, b)) in outputs[0].iter().zip(&outputs[1]) {
         assert!(a == b, "{na} differs between 1 and 2 threads");
     }
+    let _ = std::fs::remove_dir_all(base);
+}
+
+/// A bright photo-like sRGB image, 320 × 200: a sky gradient, a textured street, white highlights.
+fn photo_like(path: &Path) -> image::RgbImage {
+    let img = image::RgbImage::from_fn(320, 200, |x, y| {
+        let noise = ((x * 7919 + y * 104_729) % 37) as u8;
+        if (x / 40 + y / 40) % 9 == 0 && y % 40 < 3 {
+            image::Rgb([255, 255, 255])
+        } else if y < 90 {
+            let v = 250 - (y as u8) / 2;
+            image::Rgb([v - 30, v - 10, v])
+        } else {
+            let v = 70 + noise + ((x / 20) % 4) as u8 * 20;
+            image::Rgb([v + 10, v, v - 10])
+        }
+    });
+    img.save(path).unwrap();
+    img
+}
+
+#[test]
+fn apply_adapts_the_eye_to_its_image() {
+    let base = temp("adapt");
+    std::fs::create_dir_all(&base).unwrap();
+    let input = base.join("street.png");
+    let img = photo_like(&input);
+    // With the defaults (image adaptation, white = 80 cd/m²) a bright photo stays a photo: under 5 % of
+    // its pixels clip (the old defaults, a fixed 1 cd/m² eye and 1000 cd/m² white, clipped nearly all).
+    let out = base.join("default");
+    let o = eyeglare()
+        .args([
+            "apply",
+            input.to_str().unwrap(),
+            "--vfov-deg",
+            "40",
+            "--frames",
+            "2",
+        ])
+        .args(["--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shown = image::open(out.join("frame_0001.png")).unwrap().into_rgb8();
+    let clipped = shown
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c >= 254))
+        .count();
+    let share = clipped as f64 / f64::from(shown.width() * shown.height());
+    assert!(share < 0.05, "{:.1} % of the pixels clip", 100.0 * share);
+    // The eye starts adapted to the image's log-average luminance, exp(mean ln(1e-4 + Y)), computed here.
+    let decode = |c: u8| {
+        let v = f64::from(c) / 255.0;
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let log_sum: f64 = img
+        .pixels()
+        .map(|p| {
+            let y = 0.2126 * decode(p[0]) + 0.7152 * decode(p[1]) + 0.0722 * decode(p[2]);
+            (1e-4 + 80.0 * y).ln()
+        })
+        .sum();
+    let expected = (log_sum / f64::from(img.width() * img.height())).exp();
+    let csv = std::fs::read_to_string(out.join("state.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = header
+        .iter()
+        .position(|h| *h == "adaptation_cd_m2")
+        .unwrap();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let adapted: f64 = row[column].parse().unwrap();
+    assert!(
+        (adapted / expected - 1.0).abs() < 0.01,
+        "adapted to {adapted} cd/m², image log-average {expected} cd/m²"
+    );
+    // A fixed eye three decades from the image is warned about.
+    let config = base.join("fixed.toml");
+    std::fs::write(
+        &config,
+        "[adaptation]\nmode = \"fixed\"\n[aperture]\ngrid = 128\n",
+    )
+    .unwrap();
+    let o = eyeglare()
+        .args([
+            "apply",
+            input.to_str().unwrap(),
+            "--vfov-deg",
+            "40",
+            "--frames",
+            "1",
+        ])
+        .args([
+            "--peak-luminance",
+            "1e4",
+            "--config",
+            config.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--out", base.join("fixed").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("decades apart") && stderr.contains("street.png"),
+        "{stderr}"
+    );
     let _ = std::fs::remove_dir_all(base);
 }

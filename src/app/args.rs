@@ -105,8 +105,14 @@ pub(super) struct ApplyArgs {
     /// Vertical field of view of the input in degrees, 0.1..=170 (sets the angular size of a pixel).
     #[arg(long, value_name = "DEG")]
     pub(super) vfov_deg: f64,
-    /// Luminance in cd/m² of an LDR input's white (1.0), 1e-6..=1e9.
-    #[arg(long, value_name = "CD_M2", default_value_t = 1000.0)]
+    /// Luminance in cd/m² of an LDR input's white (1.0), 1e-6..=1e9 [default: 80, the sRGB reference
+    /// display's white, so a photo is the light its display shows].
+    #[arg(
+        long,
+        value_name = "CD_M2",
+        default_value_t = 80.0,
+        hide_default_value = true
+    )]
     pub(super) peak_luminance: f64,
 }
 

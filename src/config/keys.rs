@@ -64,6 +64,7 @@ pub const KEYS: &[KeySpec] = &[
     k("eye.refractive_error_d",         Range(-20.0, 20.0),                    "static defocus added to the lens fluctuation, diopters"),
     k("eye.age_years",                  Range(1.0, 100.0),                     "age of the eye for the CIE 180 glare spread function, years"),
     k("eye.pigmentation",               Range(0.0, 1.2),                       "iris pigmentation p of CIE 180: 0 very dark, 0.5 brown, 1 blue-green, 1.2 very light blue"),
+    k("adaptation.mode",                Choice(&["image", "fixed"]),           "what apply adapts the eye to: each frame's log-average luminance, or luminance_cd_m2 and steps"),
     k("adaptation.luminance_cd_m2",     Range(1e-6, 1e9),                      "field luminance at t = 0 (eye starts adapted), cd/m²"),
     k("adaptation.constrict_time_s",    Range(0.01, 60.0),                     "time constant towards a brighter field, s (95 % in 3x)"),
     k("adaptation.dilate_time_s",       Range(0.01, 60.0),                     "time constant towards a darker field, s (95 % in 3x)"),

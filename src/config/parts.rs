@@ -63,10 +63,24 @@ pub struct LuminanceStep {
     pub luminance_cd_m2: f64,
 }
 
+/// What `apply` adapts the eye to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AdaptationMode {
+    /// Each input frame's log-average luminance (the eye starts adapted to frame 0's).
+    Image,
+    /// `luminance_cd_m2` and its `steps`, whatever the image.
+    Fixed,
+}
+
 /// The luminance the eye adapts to, and how fast.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AdaptationConfig {
+    /// What `apply` adapts the eye to: "image" (each frame's log-average luminance) or "fixed"
+    /// (`luminance_cd_m2` and `steps`). `render` and `demo` follow the scene's `eye_mode`. Default
+    /// "image".
+    pub mode: AdaptationMode,
     /// Field luminance at t = 0 in cd/m²; the eye starts adapted to it. Default 1 (a lit street at night).
     pub luminance_cd_m2: f64,
     /// Time constant of adaptation to a brighter field (pupil constricts) in s. Default 0.3.
@@ -83,6 +97,7 @@ pub struct AdaptationConfig {
 impl Default for AdaptationConfig {
     fn default() -> Self {
         Self {
+            mode: AdaptationMode::Image,
             luminance_cd_m2: 1.0,
             constrict_time_s: 0.3,
             dilate_time_s: 3.0,

@@ -75,8 +75,7 @@ pub(crate) fn run_frames(
     mut prepare: impl FnMut(&mut Simulation, u64) -> Result<(), Error>,
     mut write: impl FnMut(&mut Simulation, &FramePaths, u64, &FrameState) -> Result<(), Error>,
 ) -> Result<StateLog, Error> {
-    let (start, end) = options.range.unwrap_or((0, frames));
-    let end = end.min(frames);
+    let (start, end) = frame_range(frames, options);
     let bar = progress(end.saturating_sub(start), options.quiet, what);
     let mut log = StateLog::create(&files.out().join("state.csv"), start, end)?;
     for frame in 0..end {
@@ -115,6 +114,12 @@ pub(crate) fn write_run_files(
     let json_path = out.join("run.json");
     write_atomic(&json_path, record.to_json().as_bytes())?;
     Ok((vec![csv_path, png_path, json_path], rows))
+}
+
+/// The frames `start..end` a run of `frames` frames writes under `options`.
+pub(crate) fn frame_range(frames: u64, options: &RunOptions) -> (u64, u64) {
+    let (start, end) = options.range.unwrap_or((0, frames));
+    (start, end.min(frames))
 }
 
 /// Prints the warnings the run collected (rim phase, …) to stderr.

@@ -10,8 +10,10 @@ use crate::error::Error;
 use crate::export::contact::{contact_sheet, thumbnail};
 use crate::export::files::{FrameFiles, FramePaths};
 use crate::export::frames::{
-    RunOptions, prepare_output, print_warnings, run_frames, write_run_files,
+    RunOptions, frame_range, prepare_output, print_warnings, run_frames, write_run_files,
 };
+use crate::export::image_adaptation::{follow_image, hand_over_to_images, start_adaptation};
+use crate::export::preview::write_preview;
 use crate::export::psf_series::psf_header;
 use crate::export::record::{GlareRecord, RunRecord};
 use crate::eye::resources::FrameState;
@@ -110,7 +112,11 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
         }
         FrameSource::Images(paths, vfov, peak) => {
             let first = crate::io::read::load_input_frame(&paths[0], peak)?;
+            if let Some(warning) = start_adaptation(&mut config, &first, &paths[0]) {
+                eprintln!("eyeglare: warning: {warning}");
+            }
             sim = Simulation::new(&config);
+            hand_over_to_images(&config, &mut sim);
             let (w, h) = (first.width, first.height);
             sim.world.insert_resource(SourceFrame {
                 image: first,
@@ -157,13 +163,15 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
     })
 }
 
-/// Loads frame `frame`'s input image into the `SourceFrame` when the run reads a sequence of them.
+/// Loads frame `frame`'s input image into the `SourceFrame` when the run reads a sequence of them (in
+/// image adaptation mode its field drives the eye).
 fn load_input(
     run_inputs: &[PathBuf],
     peak: f64,
     size: (usize, usize),
     sim: &mut Simulation,
     frame: u64,
+    config: &Config,
 ) -> Result<(), Error> {
     if run_inputs.len() > 1 {
         let (width, height) = size;
@@ -177,6 +185,7 @@ fn load_input(
                 image.height
             )));
         }
+        follow_image(config, sim, &image);
         sim.world.resource_mut::<SourceFrame>().image = image;
     }
     Ok(())
@@ -310,13 +319,14 @@ pub fn glare_series(
         thumbnails: Vec::new(),
     };
     let (inputs, peak, size) = (&run.inputs, run.peak_cd_m2, (run.width, run.height));
+    let adaptation = &run.config;
     let log = run_frames(
         &mut run.sim,
         frames,
         options,
         "frames",
         &files,
-        |sim, frame| load_input(inputs, peak, size, sim, frame),
+        |sim, frame| load_input(inputs, peak, size, sim, frame, adaptation),
         |sim, paths, frame, state| writer.write(sim, paths, frame, state),
     )?;
     let record = RunRecord {
@@ -324,6 +334,9 @@ pub fn glare_series(
         ..RunRecord::new("render", &run.config, frames)
     };
     let (mut paths, rows) = write_run_files(out, &record, log)?;
+    if let Some(gif) = write_preview(&files, frame_range(frames, options), run.config.run.fps)? {
+        paths.push(gif);
+    }
     if glare.contact_sheet && !writer.thumbnails.is_empty() {
         let path = out.join("contact.png");
         let (tw, th) = ((run.width / 4).max(1), (run.height / 4).max(1));

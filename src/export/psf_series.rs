@@ -6,8 +6,9 @@ use crate::config::Config;
 use crate::error::Error;
 use crate::export::files::FrameFiles;
 use crate::export::frames::{
-    RunOptions, prepare_output, print_warnings, run_frames, write_run_files,
+    RunOptions, frame_range, prepare_output, print_warnings, run_frames, write_run_files,
 };
+use crate::export::preview::write_preview;
 use crate::export::record::{PsfRecord, RunRecord};
 use crate::eye::resources::FrameState;
 use crate::io::atomic::write_atomic;
@@ -171,7 +172,10 @@ pub fn psf_series(
         }),
         ..RunRecord::new("psf", config, frames)
     };
-    let (paths, rows) = write_run_files(out, &record, log)?;
+    let (mut paths, rows) = write_run_files(out, &record, log)?;
+    if let Some(gif) = write_preview(&files, frame_range(frames, options), config.run.fps)? {
+        paths.push(gif);
+    }
     print_warnings(&sim);
     if !options.quiet {
         println!(
