@@ -78,6 +78,105 @@ fn exr_with_window(x_max: i32, y_max: i32) -> Vec<u8> {
     exr
 }
 
+/// An 8 × 4 RGB EXR of 0.5 with `value` at pixel (x, y) in channel `channel` (0 R, 1 G, 2 B), written by
+/// the exr crate itself (eyeglare's writer refuses non-finite samples).
+fn exr_with_sample(x: usize, y: usize, channel: usize, value: f32) -> Vec<u8> {
+    use exr::prelude::*;
+    let plane = |c: usize| {
+        let mut p = vec![0.5f32; 32];
+        if c == channel {
+            p[y * 8 + x] = value;
+        }
+        FlatSamples::F32(p)
+    };
+    let layer = Layer::new(
+        (8, 4),
+        LayerAttributes::named("rgb"),
+        Encoding::UNCOMPRESSED,
+        AnyChannels::sort(smallvec::smallvec![
+            AnyChannel::new("R", plane(0)),
+            AnyChannel::new("G", plane(1)),
+            AnyChannel::new("B", plane(2)),
+        ]),
+    );
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .unwrap();
+    bytes.into_inner()
+}
+
+#[test]
+fn non_finite_inputs_are_refused_and_negative_ones_clamped() {
+    let dir = temp("negative");
+    let apply = |input: &Path, out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "apply",
+            input.to_str().unwrap(),
+            "--vfov-deg",
+            "10",
+            "--frames",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<String>>()
+    };
+    for (name, value, fragments) in [
+        (
+            "nan.exr",
+            f32::NAN,
+            vec!["nan.exr", "pixel (3, 2) channel G is NaN", "finite"],
+        ),
+        (
+            "inf.exr",
+            f32::INFINITY,
+            vec!["inf.exr", "pixel (3, 2) channel G is inf"],
+        ),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, exr_with_sample(3, 2, 1, value)).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        let args = apply(&path, &out, &[]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        check(&args, &out, &fragments);
+    }
+    let path = dir.join("negative.exr");
+    std::fs::write(&path, exr_with_sample(5, 1, 2, -0.032)).unwrap();
+    // Strict: refused, naming the count and the first sample.
+    let out = dir.join("out-refused");
+    let args = apply(&path, &out, &["--negative", "refuse"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    check(
+        &args,
+        &out,
+        &[
+            "negative.exr",
+            "1 negative samples",
+            "pixel (5, 1) channel B",
+            "--negative clamp",
+        ],
+    );
+    // Default: clamped to 0 with one warning line, and the run succeeds.
+    let out = dir.join("out-clamped");
+    let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .args(apply(&path, &out, &["--quiet"]))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning")
+            && err.contains("1 negative samples")
+            && err.contains("clamped to 0"),
+        "{err}"
+    );
+    assert!(out.join("frame_0000.exr").is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 fn valid_exr() -> Vec<u8> {
     let mut img = eyeglare::util::image::HdrImage::new(16, 16);
     img.rgb[40] = [1.0, 2.0, 3.0];

@@ -277,3 +277,38 @@ fn the_resampled_psf_keeps_its_angular_size() {
     );
     assert!((rms_kernel / rms_psf - 0.5).abs() < 0.02);
 }
+
+#[test]
+fn no_output_sample_is_negative_where_the_kernel_is() {
+    // A colour PSF is negative where its light is out of the Rec.709 gamut: here a Gaussian core with a
+    // negative ring (a difference of Gaussians). The light beside the source would be negative; the
+    // frame clips it to 0 and keeps the rest.
+    let n = 64;
+    let (core, wide) = (gaussian_psf(n, 3.0), gaussian_psf(n, 9.0));
+    let psf: Vec<f32> = core
+        .iter()
+        .zip(&wide)
+        .map(|(a, b)| 1.5 * a - 0.5 * b)
+        .collect();
+    assert!(psf.iter().any(|&v| v < 0.0));
+    let mut world = composite_world(80, 60, &psf, n, false, &GlareConfig::default());
+    world.resource_mut::<SourceFrame>().image.rgb[30 * 80 + 40] = [1e4; 3];
+    run_composite(&mut world);
+    let out = &world.resource::<Composite>().output;
+    let negative = out.rgb.iter().flatten().filter(|&&v| v < 0.0).count();
+    assert_eq!(negative, 0, "{negative} negative samples");
+    // Where the ring is, the unclamped value is negative (the oracle: the kernel itself).
+    let c = world.resource::<Composite>();
+    let kernel = resample_psf(&psf, n, c.q, c.r);
+    let side = 2 * c.r + 1;
+    let ring = kernel.iter().position(|&v| v < 0.0).unwrap();
+    let (ky, kx) = (ring / side, ring % side);
+    let (y, x) = (30 + ky - c.r, 40 + kx - c.r);
+    assert_eq!(out.rgb[y * 80 + x], [0.0; 3]);
+    // The core keeps its light.
+    assert!(
+        out.rgb[30 * 80 + 40][1] > 500.0,
+        "{:?}",
+        out.rgb[30 * 80 + 40]
+    );
+}

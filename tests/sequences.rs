@@ -269,7 +269,13 @@ fn apply_takes_exr_hdr_png_and_folders() {
             "{input}"
         );
         // The bright pixel's light spread to its neighbours.
-        let frame = eyeglare::io::read::load_input_frame(&out.join("frame_0000.exr"), 1.0).unwrap();
+        let (frame, clamped) = eyeglare::io::read::load_input_frame(
+            &out.join("frame_0000.exr"),
+            1.0,
+            eyeglare::io::read::NegativeSamples::Refuse,
+        )
+        .unwrap();
+        assert!(clamped.is_none());
         assert!(
             frame.rgb[20 * w + 31][1] > frame.rgb[40 * w + 5][1],
             "{input}: no glare next to the light"

@@ -114,6 +114,9 @@ pub(super) struct ApplyArgs {
         hide_default_value = true
     )]
     pub(super) peak_luminance: f64,
+    /// Negative input samples: clamp them to 0 with a warning, or refuse the file.
+    #[arg(long, value_name = "MODE", default_value = "clamp", value_parser = ["clamp", "refuse"])]
+    pub(super) negative: String,
 }
 
 #[derive(Args, Debug)]

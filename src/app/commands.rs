@@ -16,6 +16,7 @@ use crate::export::record::RunRecord;
 use crate::export::state::{PlotEnvelope, to_csv};
 use crate::eye::resources::FrameState;
 use crate::io::atomic::{prepare_output_dir, write_atomic};
+use crate::io::read::NegativeSamples;
 use crate::schedule::Simulation;
 
 /// `eyeglare simulate`: the dynamics only, into state.csv, state.png and run.json.
@@ -96,7 +97,12 @@ pub(super) fn apply(args: &ApplyArgs) -> Result<(), Error> {
         frames
     };
     let options = run_options(&args.out, args.run.quiet, frames)?;
-    let source = FrameSource::Images(inputs, args.vfov_deg, args.peak_luminance);
+    let negative = if args.negative == "refuse" {
+        NegativeSamples::Refuse
+    } else {
+        NegativeSamples::Clamp
+    };
+    let source = FrameSource::Images(inputs, args.vfov_deg, args.peak_luminance, negative);
     glare_series(
         &config,
         source,

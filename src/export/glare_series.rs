@@ -22,6 +22,7 @@ use crate::glare::tonemap::tone_map;
 use crate::io::atomic::write_atomic;
 use crate::io::exr::{hdr_exr_bytes, psf_exr_bytes};
 use crate::io::png::png_rgb8;
+use crate::io::read::NegativeSamples;
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
 use crate::util::image::HdrImage;
@@ -30,8 +31,9 @@ use crate::util::image::HdrImage;
 pub enum FrameSource {
     /// Ray-cast a scene (the camera may move; eye mode closes the pupil loop).
     Scene(Box<Scene>),
-    /// Input images with their vertical field of view in degrees: one still (repeated) or a sequence.
-    Images(Vec<PathBuf>, f64, f64),
+    /// Input images with their vertical field of view in degrees, the white of LDR inputs in cd/m² and
+    /// what to do with negative samples: one still (repeated) or a sequence.
+    Images(Vec<PathBuf>, f64, f64, NegativeSamples),
 }
 
 /// What a glare sequence writes per frame.
@@ -53,8 +55,8 @@ struct GlareRun {
     vfov_deg: f64,
     /// Input frames (`apply`); empty for a ray-cast scene.
     inputs: Vec<PathBuf>,
-    /// White of PNG/JPEG inputs, cd/m².
-    peak_cd_m2: f64,
+    /// White of PNG/JPEG inputs, cd/m², and what negative input samples get.
+    decode: (f64, NegativeSamples),
 }
 
 /// A ray-cast run's simulation: the renderer (its BVH built here) as the camera stage, and in eye mode the
@@ -97,7 +99,7 @@ fn scene_simulation(
 fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<GlareRun, Error> {
     let mut config = config.clone();
     let mut sim;
-    let (width, height, vfov, with_margin, inputs, peak) = match source {
+    let (width, height, vfov, with_margin, inputs, decode) = match source {
         FrameSource::Scene(scene) => {
             let (s, camera) = scene_simulation(&mut config, *scene)?;
             sim = s;
@@ -107,11 +109,14 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
                 f64::from(camera.vfov_deg),
                 true,
                 Vec::new(),
-                1.0,
+                (1.0, NegativeSamples::Clamp),
             )
         }
-        FrameSource::Images(paths, vfov, peak) => {
-            let first = crate::io::read::load_input_frame(&paths[0], peak)?;
+        FrameSource::Images(paths, vfov, peak, negative) => {
+            let (first, clamped) = crate::io::read::load_input_frame(&paths[0], peak, negative)?;
+            if let Some(warning) = clamped {
+                eprintln!("eyeglare: warning: {warning}");
+            }
             if let Some(warning) = start_adaptation(&mut config, &first, &paths[0]) {
                 eprintln!("eyeglare: warning: {warning}");
             }
@@ -122,7 +127,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
                 image: first,
                 margin: 0,
             });
-            (w, h, vfov, false, paths, peak)
+            (w, h, vfov, false, paths, (peak, negative))
         }
     };
     if !glare.no_glare {
@@ -159,7 +164,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
         height,
         vfov_deg: vfov,
         inputs,
-        peak_cd_m2: peak,
+        decode,
     })
 }
 
@@ -167,7 +172,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
 /// image adaptation mode its field drives the eye).
 fn load_input(
     run_inputs: &[PathBuf],
-    peak: f64,
+    (peak, negative): (f64, NegativeSamples),
     size: (usize, usize),
     sim: &mut Simulation,
     frame: u64,
@@ -176,7 +181,10 @@ fn load_input(
     if run_inputs.len() > 1 {
         let (width, height) = size;
         let path = &run_inputs[(frame as usize).min(run_inputs.len() - 1)];
-        let image = crate::io::read::load_input_frame(path, peak)?;
+        let (image, clamped) = crate::io::read::load_input_frame(path, peak, negative)?;
+        if let Some(warning) = clamped {
+            eprintln!("eyeglare: warning: {warning}");
+        }
         if (image.width, image.height) != (width, height) {
             return Err(Error::Usage(format!(
                 "{}: size {}x{}: allowed the sequence's size {width}x{height}",
@@ -318,7 +326,7 @@ pub fn glare_series(
         contact_sheet: glare.contact_sheet,
         thumbnails: Vec::new(),
     };
-    let (inputs, peak, size) = (&run.inputs, run.peak_cd_m2, (run.width, run.height));
+    let (inputs, decode, size) = (&run.inputs, run.decode, (run.width, run.height));
     let adaptation = &run.config;
     let log = run_frames(
         &mut run.sim,
@@ -326,7 +334,7 @@ pub fn glare_series(
         options,
         "frames",
         &files,
-        |sim, frame| load_input(inputs, peak, size, sim, frame, adaptation),
+        |sim, frame| load_input(inputs, decode, size, sim, frame, adaptation),
         |sim, paths, frame, state| writer.write(sim, paths, frame, state),
     )?;
     let record = RunRecord {

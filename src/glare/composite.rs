@@ -218,7 +218,16 @@ pub fn split_bright(src: &HdrImage, threshold: f32, bright: &mut [Vec<f32>; 3]) 
 }
 
 /// The output frame: the convolved bright part (plus the wide part from its coarse level, if any) plus
-/// what passed through (the source minus its bright part), cropped by the margin `m`. Rows in parallel.
+/// what passed through (the source minus its bright part), cropped by the margin `m`, clamped at 0.
+/// Rows in parallel.
+///
+/// The clamp: a colour PSF in linear Rec.709 is negative where its light is a spectral colour outside the
+/// gamut (a fringe of long and short wavelengths has negative G), so a bright source's convolution has
+/// negative samples around it, and FFT rounding adds f32 noise of about 1e-7 of the brightest pixel.
+/// Radiance is never negative, so the output is clipped to the gamut's black. Measured on 6 frames of the
+/// demo street: with the wide part (default) nothing is clipped; with `optics.wide_scatter = false`
+/// 0.044 % of the samples were negative (down to −721 cd/m² beside the headlights), and the clamp adds
+/// 1.0e-3 of the G channel's light (8e-11 of R, 1.3e-6 of B).
 pub fn crop_and_restore(
     src: &HdrImage,
     bright: [&[f32]; 3],
@@ -244,9 +253,9 @@ pub fn crop_and_restore(
                     for (x, pixel) in dst.iter_mut().enumerate() {
                         let p = p[x];
                         *pixel = [
-                            o0[x] + (p[0] - b0[x]),
-                            o1[x] + (p[1] - b1[x]),
-                            o2[x] + (p[2] - b2[x]),
+                            (o0[x] + (p[0] - b0[x])).max(0.0),
+                            (o1[x] + (p[1] - b1[x])).max(0.0),
+                            (o2[x] + (p[2] - b2[x])).max(0.0),
                         ];
                     }
                 }
@@ -254,9 +263,9 @@ pub fn crop_and_restore(
                     for (x, pixel) in dst.iter_mut().enumerate() {
                         let (p, v) = (p[x], row.at(x + m));
                         *pixel = [
-                            o0[x] + v[0] + (p[0] - b0[x]),
-                            o1[x] + v[1] + (p[1] - b1[x]),
-                            o2[x] + v[2] + (p[2] - b2[x]),
+                            (o0[x] + v[0] + (p[0] - b0[x])).max(0.0),
+                            (o1[x] + v[1] + (p[1] - b1[x])).max(0.0),
+                            (o2[x] + v[2] + (p[2] - b2[x])).max(0.0),
                         ];
                     }
                 }

@@ -1,6 +1,7 @@
 //! Reading images: user aperture images (PNG or EXR, grey = amplitude transmission) and input frames for
 //! `apply` (EXR or Radiance `.hdr` in cd/m², PNG/JPEG sRGB-decoded), each checked for size before any
-//! pixel is allocated and for finite, non-negative values.
+//! pixel is allocated and for finite values. Negative input samples (real EXRs have them: camera noise,
+//! out-of-gamut colours) are clamped to 0 with a warning, or refused ([`NegativeSamples`]).
 
 use std::path::Path;
 
@@ -185,16 +186,61 @@ pub fn resample_square(src: &[f32], w: usize, n: usize) -> Vec<f32> {
     out
 }
 
+/// What `apply` does with negative input samples (`--negative`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NegativeSamples {
+    /// Clamp them to 0, with a one-line warning (the default).
+    #[default]
+    Clamp,
+    /// Refuse the file.
+    Refuse,
+}
+
 /// Reads an input frame for `apply`: OpenEXR (R, G, B channels, linear, taken as cd/m²), Radiance .hdr
 /// (linear, taken as cd/m²), or PNG/JPEG (sRGB-decoded to linear and scaled so 1.0 is `peak_cd_m2`).
+/// Negative samples are handled as `negative` says; the warning of a clamp is returned.
 pub fn load_input_frame(
     path: &Path,
     peak_cd_m2: f64,
-) -> Result<crate::util::image::HdrImage, Error> {
+    negative: NegativeSamples,
+) -> Result<(crate::util::image::HdrImage, Option<String>), Error> {
     let is_exr = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    input_frame_from_source(&mut open_source(path)?, is_exr, peak_cd_m2, path)
+    let mut image = input_frame_from_source(&mut open_source(path)?, is_exr, peak_cd_m2, path)?;
+    let warning = clamp_negative(&mut image, negative, path)?;
+    Ok((image, warning))
+}
+
+/// Clamps the negative samples of `image` to 0 and returns a one-line warning with their count and the
+/// first one, or refuses them (`NegativeSamples::Refuse`); None when there are none.
+pub fn clamp_negative(
+    image: &mut HdrImage,
+    negative: NegativeSamples,
+    path: &Path,
+) -> Result<Option<String>, Error> {
+    let count = image.rgb.iter().flatten().filter(|&&v| v < 0.0).count();
+    let Some(first) = image.rgb.iter().flatten().position(|&v| v < 0.0) else {
+        return Ok(None);
+    };
+    let (pixel, channel) = (first / 3, ["R", "G", "B"][first % 3]);
+    let (x, y) = (pixel % image.width.max(1), pixel / image.width.max(1));
+    let value = image.rgb[pixel][first % 3];
+    let what = format!(
+        "{count} negative samples (the first at pixel ({x}, {y}) channel {channel}: {value:.6e})"
+    );
+    match negative {
+        NegativeSamples::Refuse => Err(Error::Usage(format!(
+            "{}: {what}: allowed radiance >= 0 (or --negative clamp)",
+            path.display()
+        ))),
+        NegativeSamples::Clamp => {
+            for v in image.rgb.iter_mut().flatten() {
+                *v = v.max(0.0);
+            }
+            Ok(Some(format!("{}: {what} clamped to 0", path.display())))
+        }
+    }
 }
 
 /// [`load_input_frame`] on an open source; `path` names it in messages.
@@ -250,13 +296,15 @@ pub fn input_frame_from_source(
                 .collect(),
         )
     };
-    if rgb
-        .iter()
-        .any(|p| p.iter().any(|v| !v.is_finite() || *v < 0.0))
-    {
-        return Err(bad(
-            "contains NaN, infinite or negative values: allowed finite radiance >= 0".into(),
-        ));
+    if let Some(i) = rgb.iter().flatten().position(|v| !v.is_finite()) {
+        let (pixel, c) = (i / 3, i % 3);
+        return Err(bad(format!(
+            "pixel ({}, {}) channel {} is {}: allowed finite radiance",
+            pixel % w.max(1),
+            pixel / w.max(1),
+            ["R", "G", "B"][c],
+            rgb[pixel][c]
+        )));
     }
     Ok(HdrImage {
         width: w,
