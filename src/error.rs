@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 /// A config value that is out of range or of the wrong kind.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{key} = {value}: allowed {allowed}")]
+#[error("{key} = {}: allowed {allowed}", compact_number(value))]
 pub struct ConfigError {
     /// Dotted key, e.g. `pupil.diameter_mm`.
     pub key: String,
@@ -88,6 +88,32 @@ impl Error {
     }
 }
 
+/// A number as a message shows it: at most 6 significant digits (1e308 as `1e308`, not 309 digits).
+/// Text that is not one number, or is short already, is returned as it is.
+pub fn compact_number(text: &str) -> String {
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && text.len() > 8 => {
+            let a = v.abs();
+            if (1e-4..1e6).contains(&a) {
+                let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+                trim(format!("{v:.decimals$}"))
+            } else {
+                let short = format!("{v:.5e}");
+                let (mantissa, exponent) = short.split_once('e').unwrap_or((&short, "0"));
+                format!("{}e{exponent}", trim(mantissa.to_string()))
+            }
+        }
+        _ => text.to_string(),
+    }
+}
+
 /// `text` on one line: its lines trimmed and joined by spaces (library messages sometimes end in or
 /// contain newlines).
 pub fn one_line(text: &str) -> String {
@@ -96,4 +122,22 @@ pub fn one_line(text: &str) -> String {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::compact_number;
+
+    #[test]
+    fn numbers_in_messages_have_at_most_six_significant_digits() {
+        assert_eq!(compact_number(&1e308f64.to_string()), "1e308");
+        assert_eq!(compact_number(&(-2.5e-300f64).to_string()), "-2.5e-300");
+        assert_eq!(compact_number(&1234567.891f64.to_string()), "1.23457e6");
+        assert_eq!(compact_number("0.123456789"), "0.123457");
+        assert_eq!(compact_number("123456.789"), "123457");
+        assert_eq!(compact_number("42"), "42");
+        assert_eq!(compact_number("1.5"), "1.5");
+        assert_eq!(compact_number("[0.3, 9.0]"), "[0.3, 9.0]");
+        assert_eq!(compact_number("\"moon\""), "\"moon\"");
+    }
 }

@@ -18,6 +18,9 @@ use crate::aperture::{
     multiply_disc, multiply_segment, phase_coefficient, write_field,
 };
 use crate::config::ImageMode;
+
+/// The largest `aperture.grid` the config allows.
+const MAX_GRID: usize = 4096;
 use crate::eye::components::{
     Accommodation, Eyelash, Eyelid, LensParticle, LidSide, Pupil, VitreousParticle,
 };
@@ -94,10 +97,28 @@ pub fn rasterise_aperture(
     let step = max_phase_step(a, phase_radius, dx);
     if step > std::f64::consts::FRAC_PI_2 && !warnings.phase_aliasing {
         warnings.phase_aliasing = true;
+        let needed = grid_needed(n, step);
+        let advice = if needed <= MAX_GRID {
+            format!("use aperture.grid >= {needed} for {defocus_d:.3} D at {diameter_mm:.2} mm")
+        } else {
+            // No allowed grid resolves it: say how far the phase must come down at the largest one.
+            let scale = std::f64::consts::FRAC_PI_2 / (step * n as f64 / MAX_GRID as f64);
+            match optics.rim_phase_rad {
+                Some(rim) => format!(
+                    "no aperture.grid up to {MAX_GRID} resolves it: keep |aperture.rim_phase_rad| <= {:.1} \
+                     with aperture.grid = {MAX_GRID}",
+                    rim.abs() * scale
+                ),
+                None => format!(
+                    "no aperture.grid up to {MAX_GRID} resolves it: keep the defocus within ±{:.3} D at \
+                     {diameter_mm:.2} mm with aperture.grid = {MAX_GRID} (now {defocus_d:.3} D)",
+                    defocus_d.abs() * scale
+                ),
+            }
+        };
         warnings.messages.push(format!(
             "defocus phase steps {step:.2} rad between samples at the pupil rim (more than π/2 aliases); \
-             use aperture.grid >= {} for {defocus_d:.3} D at {diameter_mm:.2} mm",
-            grid_needed(n, step)
+             {advice}"
         ));
     }
     grid.bbox = bbox;

@@ -413,3 +413,51 @@ fn bench_prints_a_table_of_every_stage() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--runs"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn an_unwritable_stdout_ends_quietly() {
+    // A full device: exit 1 with one line, no panic.
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .arg("config")
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("stdout") && !err.contains("panicked"), "{err}");
+    // A closed pipe: ended by SIGPIPE (a shell's exit 141), no message.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .arg("config")
+        .stdout(writer)
+        .output()
+        .unwrap();
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}", o.status);
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn numbers_in_errors_are_short() {
+    let o = eyeglare(&[
+        "apply",
+        "x.png",
+        "--vfov-deg",
+        "1e308",
+        "--out",
+        "/nonexistent/x",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.contains("vfov_deg = 1e308: allowed 0.1..=170"), "{err}");
+}

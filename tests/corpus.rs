@@ -180,7 +180,7 @@ fn non_finite_inputs_are_refused_and_negative_ones_clamped() {
 fn valid_exr() -> Vec<u8> {
     let mut img = eyeglare::util::image::HdrImage::new(16, 16);
     img.rgb[40] = [1.0, 2.0, 3.0];
-    eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap()
+    eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, None, Path::new("x.exr")).unwrap()
 }
 
 #[test]

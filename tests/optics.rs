@@ -658,6 +658,22 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
         Some(AttributeValue::F32(_))
     ));
     assert_eq!(layer.size.0, 128);
+    // Centred: the kernel's centre (array sample 64, 64) is pixel (0, 0) of the data and display windows,
+    // which is where OpenImageIO's --convolve takes the kernel's origin. Rec. 709 / D65 chromaticities
+    // and a white luminance of 1.
+    assert_eq!(layer.attributes.layer_position, exr::math::Vec2(-64, -64));
+    assert_eq!(
+        image.attributes.display_window.position,
+        exr::math::Vec2(-64, -64)
+    );
+    assert_eq!(
+        image.attributes.display_window.size,
+        exr::math::Vec2(128, 128)
+    );
+    let chroma = image.attributes.chromaticities.expect("chromaticities");
+    assert_eq!((chroma.red.0, chroma.red.1), (0.64, 0.33));
+    assert_eq!((chroma.white.0, chroma.white.1), (0.3127, 0.3290));
+    assert_eq!(layer.attributes.white_luminance, Some(1.0));
     let names: Vec<String> = match &layer.channel_data {
         exr::prelude::AnyChannels { list } => list.iter().map(|c| c.name.to_string()).collect(),
     };

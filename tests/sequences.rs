@@ -209,7 +209,7 @@ fn apply_takes_exr_hdr_png_and_folders() {
         *p = [0.5, 0.5, 0.5];
     }
     img.rgb[20 * w + 30] = [5e4, 4e4, 3e4];
-    let exr = eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, Path::new("x.exr")).unwrap();
+    let exr = eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, None, Path::new("x.exr")).unwrap();
     std::fs::write(base.join("still.exr"), &exr).unwrap();
     for k in 0..3 {
         std::fs::write(base.join("seq").join(format!("f{k}.exr")), &exr).unwrap();
@@ -396,6 +396,17 @@ fn apply_adapts_the_eye_to_its_image() {
         .count();
     let share = clipped as f64 / f64::from(shown.width() * shown.height());
     assert!(share < 0.05, "{:.1} % of the pixels clip", 100.0 * share);
+    // Frame EXRs record their angles and colour space.
+    let exr = exr::prelude::read_all_data_from_file(out.join("frame_0001.exr")).unwrap();
+    let attrs = &exr.layer_data[0].attributes;
+    let get = |k: &str| match attrs.other.get(&exr::prelude::Text::from(k)) {
+        Some(exr::prelude::AttributeValue::F32(v)) => f64::from(*v),
+        other => panic!("{k}: {other:?}"),
+    };
+    assert_eq!(get("vfovDeg"), 40.0);
+    let dpp = (2.0 * 20f64.to_radians().tan() / 200.0).atan().to_degrees();
+    assert!((get("degreesPerPixel") - dpp).abs() < 1e-6);
+    assert!(exr.attributes.chromaticities.is_some() && attrs.white_luminance == Some(1.0));
     // The eye starts adapted to the image's log-average luminance, exp(mean ln(1e-4 + Y)), computed here.
     let decode = |c: u8| {
         let v = f64::from(c) / 255.0;
@@ -455,6 +466,55 @@ fn apply_adapts_the_eye_to_its_image() {
     assert!(
         stderr.contains("decades apart") && stderr.contains("street.png"),
         "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(base);
+}
+
+#[test]
+fn folders_are_read_in_natural_order_and_give_their_frame_count() {
+    let base = temp("natural");
+    let seq = base.join("seq");
+    std::fs::create_dir_all(&seq).unwrap();
+    // frame_10 has its light at x = 40, frame_2 at x = 8: frame_2 comes first.
+    for (name, x) in [("frame_10.exr", 40usize), ("frame_2.exr", 8)] {
+        let mut img = HdrImage::new(48, 16);
+        img.rgb[8 * 48 + x] = [1e4; 3];
+        let bytes = eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, None, Path::new(name)).unwrap();
+        std::fs::write(seq.join(name), bytes).unwrap();
+    }
+    let config = base.join("fast.toml");
+    std::fs::write(&config, "[aperture]\ngrid = 64\n").unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        eyeglare()
+            .args(["apply", seq.to_str().unwrap(), "--vfov-deg", "5"])
+            .args(["--config", config.to_str().unwrap(), "--quiet"])
+            .args(["--out", out.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = base.join("out");
+    let o = run(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Two files, two frames (no --frames).
+    assert!(out.join("frame_0001.exr").is_file() && !out.join("frame_0002.exr").exists());
+    let (first, _) = eyeglare::io::read::load_input_frame(
+        &out.join("frame_0000.exr"),
+        1.0,
+        eyeglare::io::read::NegativeSamples::Refuse,
+    )
+    .unwrap();
+    assert!(
+        first.rgb[8 * 48 + 8][1] > first.rgb[8 * 48 + 40][1],
+        "frame_2 must come first"
+    );
+    // More frames than files: the last is held, with a warning.
+    let o = run(&base.join("held"), &["--frames", "3"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("2 frames in the folder, --frames 3") && err.contains("held"),
+        "{err}"
     );
     let _ = std::fs::remove_dir_all(base);
 }

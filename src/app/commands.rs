@@ -90,9 +90,27 @@ pub(super) fn apply(args: &ApplyArgs) -> Result<(), Error> {
         ));
     }
     let inputs = input_frames(&args.input)?;
-    // A sequence runs over its frames unless --frames says otherwise; a still becomes N frames.
-    let frames = if inputs.len() > 1 && args.run.frames.is_none() {
-        inputs.len() as u64
+    // A folder runs over its frames unless --frames says otherwise (a warning says when its last frame is
+    // held or frames are dropped); a single image file becomes N frames of a moving eye.
+    let frames = if args.input.is_dir() {
+        let count = inputs.len() as u64;
+        match args.run.frames {
+            None => count,
+            Some(n) => {
+                if n != count {
+                    eprintln!(
+                        "eyeglare: warning: {}: {count} frames in the folder, --frames {n}: {}",
+                        args.input.display(),
+                        if n > count {
+                            format!("its last frame is held for the last {} frames", n - count)
+                        } else {
+                            format!("its last {} frames are not used", count - n)
+                        }
+                    );
+                }
+                n
+            }
+        }
     } else {
         frames
     };
@@ -228,7 +246,8 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// The input frames of `apply`: the file itself, or a folder's EXR files in name order.
+/// The input frames of `apply`: the file itself, or a folder's EXR files in natural name order
+/// (`frame_2` before `frame_10`).
 fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Error> {
     if !input.is_dir() {
         if !input.exists() {
@@ -248,7 +267,13 @@ fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Error> {
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")))
         .collect();
-    frames.sort();
+    frames.sort_by(|a, b| {
+        let name = |p: &PathBuf| p.file_name().map(|n| n.to_string_lossy().into_owned());
+        crate::util::natural::natural_cmp(
+            &name(a).unwrap_or_default(),
+            &name(b).unwrap_or_default(),
+        )
+    });
     if frames.is_empty() {
         return Err(Error::Usage(format!(
             "{}: no .exr frames in the folder: allowed a folder of EXR frames",

@@ -203,6 +203,8 @@ fn load_input(
 /// thumbnail for the contact sheet.
 struct FrameWriter<'a> {
     config: &'a Config,
+    /// The frames' vertical field of view, degrees (recorded in their EXRs).
+    vfov_deg: f64,
     contact_sheet: bool,
     thumbnails: Vec<(u64, Vec<u8>)>,
 }
@@ -221,7 +223,13 @@ impl FrameWriter<'_> {
         };
         write_atomic(
             &paths.exr,
-            &hdr_exr_bytes(frame_image, frame, state.time_s, &paths.exr)?,
+            &hdr_exr_bytes(
+                frame_image,
+                frame,
+                state.time_s,
+                Some(self.vfov_deg),
+                &paths.exr,
+            )?,
         )?;
         let ldr = tone_map(
             &frame_image.rgb,
@@ -254,7 +262,10 @@ impl FrameWriter<'_> {
         }
         if let Some(path) = &paths.glare_only {
             let only = glare_only(sim);
-            write_atomic(path, &hdr_exr_bytes(&only, frame, state.time_s, path)?)?;
+            write_atomic(
+                path,
+                &hdr_exr_bytes(&only, frame, state.time_s, Some(self.vfov_deg), path)?,
+            )?;
         }
         Ok(())
     }
@@ -323,6 +334,7 @@ pub fn glare_series(
     };
     let mut writer = FrameWriter {
         config: &run.config,
+        vfov_deg: run.vfov_deg,
         contact_sheet: glare.contact_sheet,
         thumbnails: Vec::new(),
     };

@@ -1,8 +1,13 @@
 //! OpenEXR output: PSFs (float32, scene-linear, centred kernels with header attributes) and HDR frames
 //! in cd/m².
 //!
-//! PSF EXRs are centred kernels (the optical axis at pixel (N/2, N/2)) usable directly as convolution
-//! kernels (e.g. Blender's or Unreal's convolution bloom). Header attributes: `degreesPerPixel` (float),
+//! PSF EXRs are centred kernels: the optical axis, array sample (N/2, N/2), is pixel (0, 0) of the data
+//! and display windows, which run from −N/2 to N/2 − 1 (from −(N − 1)/2 for an odd N), so tools that
+//! convolve about the window's origin (OpenImageIO's `--convolve`, Nuke's Convolve) keep the image in
+//! place; tools that take the array's centre (Blender's or Unreal's convolution bloom) read the same
+//! kernel. Every EXR carries the standard `chromaticities` (Rec. 709 primaries, D65 white: the linear
+//! RGB eyeglare computes in) and `whiteLuminance` 1 (frames: 1.0 in every channel is 1 cd/m²; PSFs are
+//! relative). Header attributes of PSFs: `degreesPerPixel` (float),
 //! `wavelengthNm` (float, the reference wavelength), `frame` (int), `timeSeconds` (double),
 //! `pupilDiameterMm` (float), `seed` (string, exact for any 64-bit seed), `transmittedPowerMm2` (float,
 //! the aperture's Σ t² Δ², the light let in); the wide PSF adds its own (see `export::psf_series`).
@@ -11,6 +16,7 @@ use std::io::Cursor;
 use std::path::Path;
 use std::result::Result;
 
+use ::exr::meta::attribute::Chromaticities;
 use ::exr::prelude::*;
 
 use crate::error::Error;
@@ -35,6 +41,14 @@ pub struct PsfHeader {
     /// Further float attributes (name, value), e.g. the wide PSF's.
     pub extra: Vec<(&'static str, f64)>,
 }
+
+/// Rec. 709 primaries and the D65 white point (IEC 61966-2-1 / ITU-R BT.709), CIE 1931 xy.
+const REC709_D65: Chromaticities = Chromaticities {
+    red: Vec2(0.64, 0.33),
+    green: Vec2(0.30, 0.60),
+    blue: Vec2(0.15, 0.06),
+    white: Vec2(0.3127, 0.3290),
+};
 
 /// How every EXR is written: uncompressed scan lines. Float32 PSFs and HDR frames are noise-like in their
 /// low bits, so lossless compression buys little and costs much (measured on a 256² PSF: ZIP 778 kB in
@@ -86,13 +100,16 @@ pub fn psf_exr_bytes(
     for &(name, value) in &header.extra {
         other.insert(Text::from(name), AttributeValue::F32(value as f32));
     }
+    // The kernel's centre at the windows' origin.
+    let half = (n / 2) as i32;
+    attributes.layer_position = Vec2(-half, -half);
     let layer = Layer::new((n, n), attributes, EXR_ENCODING, AnyChannels::sort(list));
     encode_layer(layer, path)
 }
 
 /// Encodes one float32 layer as EXR bytes with its header attributes in a canonical order; refuses
 /// non-finite samples.
-fn encode_layer(layer: Layer<AnyChannels<FlatSamples>>, path: &Path) -> Result<Vec<u8>, Error> {
+fn encode_layer(mut layer: Layer<AnyChannels<FlatSamples>>, path: &Path) -> Result<Vec<u8>, Error> {
     let encode = |message: String| Error::Encode {
         path: path.to_path_buf(),
         message,
@@ -110,8 +127,11 @@ fn encode_layer(layer: Layer<AnyChannels<FlatSamples>>, path: &Path) -> Result<V
             )));
         }
     }
+    layer.attributes.white_luminance = Some(1.0);
+    let mut image = Image::from_layer(layer);
+    image.attributes.chromaticities = Some(REC709_D65);
     let mut bytes = Cursor::new(Vec::new());
-    Image::from_layer(layer)
+    image
         .write()
         .to_buffered(&mut bytes)
         .map_err(|e| encode(e.to_string()))?;
@@ -150,11 +170,14 @@ pub fn sort_header_attributes(bytes: &mut [u8]) -> Option<()> {
     Some(())
 }
 
-/// Encodes an HDR RGB image (cd/m²) as a float32 EXR with frame attributes, in memory.
+/// Encodes an HDR RGB image (cd/m²) as a float32 EXR with frame attributes, in memory. With the frame's
+/// vertical field of view `vfov_deg` it records `vfovDeg` and `degreesPerPixel`, the central pixel's
+/// angular size atan(2 tan(φ/2)/H).
 pub fn hdr_exr_bytes(
     image: &crate::util::image::HdrImage,
     frame: u64,
     time_s: f64,
+    vfov_deg: Option<f64>,
     path: &Path,
 ) -> Result<Vec<u8>, Error> {
     let plane = |c: usize| image.rgb.iter().map(|p| p[c]).collect::<Vec<f32>>();
@@ -175,6 +198,18 @@ pub fn hdr_exr_bytes(
         Text::from("units"),
         AttributeValue::Text(Text::from("cd/m2 (linear Rec.709)")),
     );
+    if let Some(vfov) = vfov_deg {
+        let dpp = (2.0 * (0.5 * vfov.to_radians()).tan() / image.height.max(1) as f64)
+            .atan()
+            .to_degrees();
+        attributes
+            .other
+            .insert(Text::from("vfovDeg"), AttributeValue::F32(vfov as f32));
+        attributes.other.insert(
+            Text::from("degreesPerPixel"),
+            AttributeValue::F32(dpp as f32),
+        );
+    }
     let layer = Layer::new(
         (image.width, image.height),
         attributes,
@@ -192,7 +227,7 @@ mod tests {
     fn non_finite_frames_are_refused_not_written() {
         let mut img = crate::util::image::HdrImage::new(4, 4);
         img.rgb[5] = [0.0, f32::INFINITY, 0.0];
-        let err = hdr_exr_bytes(&img, 3, 0.1, Path::new("frame_0003.exr"))
+        let err = hdr_exr_bytes(&img, 3, 0.1, None, Path::new("frame_0003.exr"))
             .unwrap_err()
             .to_string();
         assert!(
@@ -202,6 +237,6 @@ mod tests {
             "{err}"
         );
         img.rgb[5] = [0.0, 1.0, 0.0];
-        assert!(hdr_exr_bytes(&img, 3, 0.1, Path::new("frame_0003.exr")).is_ok());
+        assert!(hdr_exr_bytes(&img, 3, 0.1, None, Path::new("frame_0003.exr")).is_ok());
     }
 }
