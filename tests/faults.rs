@@ -183,6 +183,15 @@ fn check_disk_failure(
             .iter()
             .find(|(n, _)| n == name)
             .unwrap_or_else(|| panic!("{name} is not in the full run"));
+        if name == "run.json" {
+            // The record written when the run started: the full run's identity, not its final record.
+            let parse = |b: &[u8]| serde_json::from_slice::<serde_json::Value>(b).unwrap();
+            let (a, b) = (parse(&expected.1), parse(bytes));
+            for key in eyeglare::export::identity::IDENTITY_KEYS {
+                assert_eq!(a[key], b[key], "run.json: {key}");
+            }
+            continue;
+        }
         assert!(&expected.1 == bytes, "{name} is not intact");
     }
     got.len()
@@ -216,8 +225,8 @@ fn a_full_disk_gives_a_clear_error_and_keeps_written_frames() {
     let kept = check_disk_failure(&o, &limited, &reference, "too large");
     assert_eq!(
         kept,
-        2 * frames as usize + 1,
-        "every frame and state.csv were kept"
+        2 * frames as usize + 2,
+        "every frame, state.csv and the run's starting run.json were kept"
     );
 
     // A 1 MiB tmpfs fills after about 17 frames.

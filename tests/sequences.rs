@@ -518,3 +518,115 @@ fn folders_are_read_in_natural_order_and_give_their_frame_count() {
     );
     let _ = std::fs::remove_dir_all(base);
 }
+
+#[test]
+fn a_folder_holds_one_run() {
+    let base = temp("identity");
+    std::fs::create_dir_all(&base).unwrap();
+    let psf = |out: &Path, extra: &[&str]| {
+        let grid = if extra.contains(&"--grid") {
+            &[][..]
+        } else {
+            &["--grid", "64"][..]
+        };
+        eyeglare()
+            .args(["psf", "--quiet", "--out", out.to_str().unwrap()])
+            .args(grid)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let refused = |o: &std::process::Output, fragments: &[&str]| {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        for f in fragments {
+            assert!(err.contains(f), "{f:?} not in {err}");
+        }
+    };
+    let out = base.join("run");
+    assert!(psf(&out, &["--frames", "4"]).status.success());
+    let before = frame_files(&out);
+    // --resume refuses another grid, seed or config, naming the first difference, and touches nothing.
+    refused(
+        &psf(&out, &["--frames", "4", "--resume", "--grid", "96"]),
+        &[
+            "--resume",
+            "config.aperture.grid: 64 in the folder, 96 here",
+        ],
+    );
+    refused(
+        &psf(&out, &["--frames", "4", "--resume", "--seed", "9"]),
+        &["config.run.seed: 1 in the folder, 9 here"],
+    );
+    refused(
+        &psf(&out, &["--frames", "2", "--resume"]),
+        &["--frames 2 is fewer than the folder's 4"],
+    );
+    assert!(frame_files(&out) == before);
+    // More frames extend the run; state.csv covers every frame present.
+    assert!(psf(&out, &["--frames", "6", "--resume"]).status.success());
+    assert!(out.join("psf_0005.exr").is_file());
+    let rows = std::fs::read_to_string(out.join("state.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 7, "header and 6 frames");
+    // --force removes the earlier run's frames it does not rewrite, and only files it knows.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    assert!(psf(&out, &["--frames", "2", "--force"]).status.success());
+    assert!(!out.join("psf_0005.exr").exists() && out.join("psf_0001.exr").is_file());
+    assert!(out.join("notes.txt").is_file());
+    // A second run into a folder that a run holds is refused, naming the holder.
+    let busy = base.join("busy");
+    let mut first = eyeglare()
+        .args(["psf", "--grid", "256", "--frames", "400", "--quiet"])
+        .args(["--out", busy.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let lock = busy.join(".eyeglare.lock");
+    for _ in 0..200 {
+        if std::fs::read_to_string(&lock).is_ok_and(|t| !t.trim().is_empty()) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let o = psf(&busy, &["--frames", "400", "--resume"]);
+    let _ = first.kill();
+    let _ = first.wait();
+    refused(&o, &["another eyeglare run (pid", "one run per folder"]);
+    // The demo replaces only its own earlier output.
+    let foreign = base.join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("thesis.txt"), "keep").unwrap();
+    let o = eyeglare()
+        .args(["demo", "--quiet", "--out", foreign.to_str().unwrap()])
+        .output()
+        .unwrap();
+    refused(&o, &["holds no earlier demo run"]);
+    // An output folder holding the input is refused.
+    let img = HdrImage::new(16, 16);
+    let inside = base.join("inside");
+    std::fs::create_dir_all(&inside).unwrap();
+    let input = inside.join("still.exr");
+    std::fs::write(
+        &input,
+        eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, None, &input).unwrap(),
+    )
+    .unwrap();
+    let o = eyeglare()
+        .args([
+            "apply",
+            input.to_str().unwrap(),
+            "--vfov-deg",
+            "10",
+            "--frames",
+            "1",
+            "--force",
+        ])
+        .args(["--quiet", "--out", inside.to_str().unwrap()])
+        .output()
+        .unwrap();
+    refused(&o, &["holds the input"]);
+    let _ = std::fs::remove_dir_all(base);
+}

@@ -197,6 +197,7 @@ pub(super) fn run_options(out: &OutArgs, quiet: bool, frames: u64) -> Result<Run
         resume: out.resume,
         quiet,
         range,
+        ..Default::default()
     })
 }
 

@@ -38,7 +38,8 @@ pub(super) fn psf(args: &PsfArgs) -> Result<(), Error> {
     if let Some(path) = &args.aperture {
         config.aperture.image = Some(path.display().to_string());
     }
-    let options = run_options(&args.out, args.run.quiet, frames)?;
+    let mut options = run_options(&args.out, args.run.quiet, frames)?;
+    options.inputs = config_inputs(&config);
     psf_series(
         &config,
         frames,
@@ -54,8 +55,20 @@ pub(super) fn psf(args: &PsfArgs) -> Result<(), Error> {
 /// `eyeglare render`: a scene ray cast, with each frame's glare.
 pub(super) fn render(args: &RenderArgs) -> Result<(), Error> {
     let (config, frames) = resolve(&args.run)?;
-    let options = run_options(&args.out, args.run.quiet, frames)?;
-    let scene = crate::camera::scene::Scene::load(&args.scene)?;
+    let mut options = run_options(&args.out, args.run.quiet, frames)?;
+    // The scene file and the OBJ/MTL files it names are the run's inputs (hashed into its identity).
+    let read = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let scene = if args.scene == "demo" {
+        crate::camera::scene::demo::demo()
+    } else {
+        let record = std::rc::Rc::clone(&read);
+        crate::camera::scene::Scene::load_from(Path::new(&args.scene), &move |p: &Path| {
+            record.borrow_mut().push(p.to_path_buf());
+            std::fs::read(p)
+        })?
+    };
+    options.inputs = read.borrow().clone();
+    options.inputs.extend(config_inputs(&config));
     let glare = GlareOptions {
         no_glare: args.no_glare,
         contact_sheet: false,
@@ -120,6 +133,9 @@ pub(super) fn apply(args: &ApplyArgs) -> Result<(), Error> {
     } else {
         NegativeSamples::Clamp
     };
+    let mut options = options;
+    options.inputs = inputs.clone();
+    options.inputs.extend(config_inputs(&config));
     let source = FrameSource::Images(inputs, args.vfov_deg, args.peak_luminance, negative);
     glare_series(
         &config,
@@ -246,6 +262,20 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// The files the config names (spectrum CSV, aperture image): inputs of every run.
+fn config_inputs(config: &Config) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    if let Some(path) = &config.optics.spectrum_file
+        && config.optics.spectrum == crate::config::SpectrumKind::Csv
+    {
+        files.push(PathBuf::from(path));
+    }
+    if let Some(path) = &config.aperture.image {
+        files.push(PathBuf::from(path));
+    }
+    files
+}
+
 /// The input frames of `apply`: the file itself, or a folder's EXR files in natural name order
 /// (`frame_2` before `frame_10`).
 fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Error> {
@@ -339,7 +369,7 @@ pub fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
         );
     }
     let options = RunOptions {
-        force: true,
+        demo: true,
         quiet,
         ..Default::default()
     };

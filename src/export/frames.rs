@@ -13,11 +13,15 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 use crate::export::files::{FrameFiles, FramePaths};
+use crate::export::identity::{
+    InputHash, check_inputs_outside, check_resume, hash_file, remove_own_files,
+};
 use crate::export::plot::state_plot_png;
 use crate::export::record::RunRecord;
 use crate::export::state::StateLog;
 use crate::eye::resources::FrameState;
 use crate::io::atomic::write_atomic;
+use crate::io::lock::OutputLock;
 use crate::schedule::Simulation;
 
 /// How a sequence treats its output folder and which frames it writes.
@@ -31,12 +35,42 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Only frames A..B (half-open).
     pub range: Option<(u64, u64)>,
+    /// The run's input files (hashed into its identity; the output folder must lie apart from them).
+    pub inputs: Vec<PathBuf>,
+    /// The demo's rule: a non-empty folder is replaced only when it holds an earlier demo run.
+    pub demo: bool,
 }
 
-/// Prepares the output folder: created if missing; non-empty only with `force` or `resume`; stale
-/// temporary files of killed runs are removed.
-pub fn prepare_output(out: &Path, options: &RunOptions) -> Result<(), Error> {
-    crate::io::atomic::prepare_output_dir(out, options.force || options.resume)?;
+/// Prepares the output folder for the run `record` (its start record, with its identity) and returns the
+/// folder's lock, held until the run ends: created if missing; non-empty only with `force`, `resume` or
+/// (the demo) an earlier demo run in it; never a folder holding an input. `resume` checks the folder's
+/// run is this one; `force` (and the demo) remove the earlier run's files; stale temporary files of
+/// killed runs are removed; `run.json` is written.
+pub fn prepare_output(
+    out: &Path,
+    options: &RunOptions,
+    record: &RunRecord,
+) -> Result<OutputLock, Error> {
+    if out.exists() {
+        check_inputs_outside(out, &options.inputs)?;
+    }
+    let replace_demo = options.demo && holds_demo_run(out);
+    crate::io::atomic::prepare_output_dir(out, options.force || options.resume || replace_demo)
+        .map_err(|e| match e {
+            Error::OutputNotEmpty { path } if options.demo => Error::Usage(format!(
+                "{}: output folder is not empty and holds no earlier demo run: allowed an empty folder \
+                 or one the demo wrote (use another --out)",
+                path.display()
+            )),
+            e => e,
+        })?;
+    let lock = OutputLock::acquire(out)?;
+    let value = serde_json::to_value(record).expect("the run record serialises to JSON");
+    if options.resume {
+        check_resume(out, &value)?;
+    } else if options.force || replace_demo {
+        remove_own_files(out)?;
+    }
     if let Ok(entries) = std::fs::read_dir(out) {
         for entry in entries.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
@@ -45,7 +79,22 @@ pub fn prepare_output(out: &Path, options: &RunOptions) -> Result<(), Error> {
             }
         }
     }
-    Ok(())
+    let json = out.join("run.json");
+    write_atomic(&json, record.to_json().as_bytes())?;
+    Ok(lock)
+}
+
+/// Whether `out` holds an earlier demo run (its `run.json` says `"command": "demo"`).
+fn holds_demo_run(out: &Path) -> bool {
+    std::fs::read_to_string(out.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v.get("command").and_then(|c| c.as_str()) == Some("demo"))
+}
+
+/// The hashes of the run's input files.
+pub fn hash_inputs(options: &RunOptions) -> Result<Vec<InputHash>, Error> {
+    options.inputs.iter().map(|p| hash_file(p)).collect()
 }
 
 /// A progress bar with ETA on a terminal, hidden otherwise or when quiet.

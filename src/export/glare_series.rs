@@ -7,23 +7,21 @@ use crate::camera::render::{RenderTarget, Renderer};
 use crate::camera::scene::{CameraConfig, Scene};
 use crate::config::Config;
 use crate::error::Error;
-use crate::export::contact::{contact_sheet, thumbnail};
-use crate::export::files::{FrameFiles, FramePaths};
+use crate::export::contact::contact_sheet;
+use crate::export::files::FrameFiles;
+use crate::export::frame_writer::FrameWriter;
 use crate::export::frames::{
-    RunOptions, frame_range, prepare_output, print_warnings, run_frames, write_run_files,
+    RunOptions, frame_range, hash_inputs, prepare_output, print_warnings, run_frames,
+    write_run_files,
 };
 use crate::export::image_adaptation::{follow_image, hand_over_to_images, start_adaptation};
 use crate::export::preview::write_preview;
-use crate::export::psf_series::psf_header;
 use crate::export::record::{GlareRecord, RunRecord};
-use crate::eye::resources::FrameState;
 use crate::glare::composite::{Composite, SourceFrame};
-use crate::glare::tonemap::tone_map;
 use crate::io::atomic::write_atomic;
-use crate::io::exr::{hdr_exr_bytes, psf_exr_bytes};
 use crate::io::png::png_rgb8;
 use crate::io::read::NegativeSamples;
-use crate::psf::{Psf, insert_optics};
+use crate::psf::insert_optics;
 use crate::schedule::Simulation;
 use crate::util::image::HdrImage;
 
@@ -199,97 +197,6 @@ fn load_input(
     Ok(())
 }
 
-/// Writes one frame's files: the image (EXR and tone-mapped PNG), its PSF and the glare alone; keeps a
-/// thumbnail for the contact sheet.
-struct FrameWriter<'a> {
-    config: &'a Config,
-    /// The frames' vertical field of view, degrees (recorded in their EXRs).
-    vfov_deg: f64,
-    contact_sheet: bool,
-    thumbnails: Vec<(u64, Vec<u8>)>,
-}
-
-impl FrameWriter<'_> {
-    fn write(
-        &mut self,
-        sim: &Simulation,
-        paths: &FramePaths,
-        frame: u64,
-        state: &FrameState,
-    ) -> Result<(), Error> {
-        let frame_image: &HdrImage = match sim.world.get_resource::<Composite>() {
-            Some(c) => &c.output,
-            None => &sim.world.resource::<SourceFrame>().image,
-        };
-        write_atomic(
-            &paths.exr,
-            &hdr_exr_bytes(
-                frame_image,
-                frame,
-                state.time_s,
-                Some(self.vfov_deg),
-                &paths.exr,
-            )?,
-        )?;
-        let ldr = tone_map(
-            &frame_image.rgb,
-            &self.config.tonemap,
-            state.adaptation_cd_m2,
-        );
-        if self.contact_sheet && frame.is_multiple_of(6) {
-            self.thumbnails.push((
-                frame,
-                thumbnail(&ldr, frame_image.width, frame_image.height, 4),
-            ));
-        }
-        write_atomic(
-            &paths.png,
-            &png_rgb8(
-                frame_image.width as u32,
-                frame_image.height as u32,
-                ldr,
-                &paths.png,
-            )?,
-        )?;
-        if let Some(path) = &paths.psf {
-            let psf = sim.world.resource::<Psf>();
-            let [r, g, b] = &psf.rgb;
-            let header = psf_header(psf, state, frame, self.config.run.seed);
-            write_atomic(
-                path,
-                &psf_exr_bytes(psf.n, &[("R", r), ("G", g), ("B", b)], &header, path)?,
-            )?;
-        }
-        if let Some(path) = &paths.glare_only {
-            let only = glare_only(sim);
-            write_atomic(
-                path,
-                &hdr_exr_bytes(&only, frame, state.time_s, Some(self.vfov_deg), path)?,
-            )?;
-        }
-        Ok(())
-    }
-}
-
-/// The glare alone: the composite minus the source frame inside the margin, the source at the frame's
-/// brightness gain (`glare.brightness`), so that dimming is not counted as negative glare.
-fn glare_only(sim: &Simulation) -> HdrImage {
-    let composite = sim.world.resource::<Composite>();
-    let source = sim.world.resource::<SourceFrame>();
-    let m = composite.margin;
-    let g = composite.gain as f32;
-    let (w, h) = composite.size;
-    let mut only = HdrImage::new(w, h);
-    for y in 0..h {
-        for x in 0..w {
-            let s = source.image.rgb[(y + m) * source.image.width + x + m];
-            let o = composite.output.rgb[y * w + x];
-            only.rgb[y * w + x] = [o[0] - g * s[0], o[1] - g * s[1], o[2] - g * s[2]];
-        }
-    }
-    only
-}
-
 /// What a glare run adds to `run.json`.
 fn glare_record(run: &GlareRun, glare: GlareOptions) -> GlareRecord {
     let composite = run.sim.world.get_resource::<Composite>();
@@ -319,7 +226,26 @@ pub fn glare_series(
     options: &RunOptions,
 ) -> Result<(), Error> {
     let mut run = set_up(config, source, glare)?;
-    prepare_output(out, options)?;
+    let command = if options.demo {
+        "demo"
+    } else if run.inputs.is_empty() {
+        "render"
+    } else {
+        "apply"
+    };
+    let run_options = serde_json::json!({
+        "no_glare": glare.no_glare,
+        "vfov_deg": run.vfov_deg,
+        "ldr_white_cd_m2": run.decode.0,
+        "negative": format!("{:?}", run.decode.1).to_lowercase(),
+    });
+    let hashes = hash_inputs(options)?;
+    let start = RunRecord {
+        options: run_options.clone(),
+        inputs: hashes.clone(),
+        ..RunRecord::new(command, &run.config, frames)
+    };
+    let _lock = prepare_output(out, options, &start)?;
     if !glare.no_glare {
         let psf_dir = out.join("psf");
         std::fs::create_dir_all(&psf_dir).map_err(|e| Error::Write {
@@ -351,7 +277,9 @@ pub fn glare_series(
     )?;
     let record = RunRecord {
         glare: Some(glare_record(&run, glare)),
-        ..RunRecord::new("render", &run.config, frames)
+        options: run_options,
+        inputs: hashes,
+        ..RunRecord::new(command, &run.config, frames)
     };
     let (mut paths, rows) = write_run_files(out, &record, log)?;
     if let Some(gif) = write_preview(&files, frame_range(frames, options), run.config.run.fps)? {

@@ -6,7 +6,8 @@ use crate::config::Config;
 use crate::error::Error;
 use crate::export::files::FrameFiles;
 use crate::export::frames::{
-    RunOptions, frame_range, prepare_output, print_warnings, run_frames, write_run_files,
+    RunOptions, frame_range, hash_inputs, prepare_output, print_warnings, run_frames,
+    write_run_files,
 };
 use crate::export::preview::write_preview;
 use crate::export::record::{PsfRecord, RunRecord};
@@ -118,7 +119,17 @@ pub fn psf_series(
     )?;
     let mut sim = Simulation::new(config);
     insert_optics(&mut sim.world, config, psf_options.mono)?;
-    prepare_output(out, options)?;
+    let run_options = serde_json::json!({
+        "mono": psf_options.mono,
+        "save_aperture": psf_options.save_aperture,
+    });
+    let inputs = hash_inputs(options)?;
+    let start = RunRecord {
+        options: run_options.clone(),
+        inputs: inputs.clone(),
+        ..RunRecord::new("psf", config, frames)
+    };
+    let _lock = prepare_output(out, options, &start)?;
     let wide = !psf_options.mono && sim.world.resource::<crate::psf::WidePsf>().model.is_some();
     let files = FrameFiles::Psf {
         out: out.to_path_buf(),
@@ -170,6 +181,8 @@ pub fn psf_series(
             degrees_per_pixel: dpp,
             mono: psf_options.mono,
         }),
+        options: run_options,
+        inputs,
         ..RunRecord::new("psf", config, frames)
     };
     let (mut paths, rows) = write_run_files(out, &record, log)?;

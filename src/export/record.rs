@@ -1,7 +1,8 @@
 //! `run.json`: what a run was, as one typed record.
 //!
 //! Every command that writes a folder writes one [`RunRecord`]: the eyeglare version, the command, seed,
-//! frame count, frame rate and the resolved config, plus what the PSF or glare series adds. The record is
+//! frame count, frame rate, the resolved config, the options and input files that shape the bytes
+//! (together the run's identity, [`crate::export::identity`]), plus what the PSF or glare series adds. The record is
 //! written through a `serde_json::Value`, whose maps keep their keys sorted, so the file's key order does
 //! not depend on the order of fields in these structs or in [`Config`].
 
@@ -9,13 +10,14 @@ use serde::Serialize;
 
 use crate::camera::scene::CameraConfig;
 use crate::config::Config;
+use crate::export::identity::InputHash;
 
 /// The record of one run, as `run.json` holds it.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunRecord<'a> {
     /// The crate version that wrote the folder.
     pub eyeglare_version: &'static str,
-    /// The command: `simulate`, `psf` or `render` (which `apply` and `demo` also write).
+    /// The command: `simulate`, `psf`, `render`, `apply` or `demo`.
     pub command: &'a str,
     /// The run's seed (also in the config).
     pub seed: u64,
@@ -25,6 +27,10 @@ pub struct RunRecord<'a> {
     pub fps: f64,
     /// The resolved config.
     pub config: &'a Config,
+    /// The command's options that shape the bytes (see [`crate::export::identity`]).
+    pub options: serde_json::Value,
+    /// Every input file with the hash of its bytes.
+    pub inputs: Vec<InputHash>,
     /// What a PSF series adds.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub psf: Option<PsfRecord>,
@@ -83,6 +89,8 @@ impl<'a> RunRecord<'a> {
             frames,
             fps: config.run.fps,
             config,
+            options: serde_json::Value::Null,
+            inputs: Vec::new(),
             psf: None,
             glare: None,
         }

@@ -3,6 +3,8 @@
 //! 32-sample window by a two-source permute), AVX2 (eight per step by a memory gather) or portable Rust.
 //! All give the same bits.
 
+use rayon::prelude::*;
+
 use crate::spectral::maps::AxisMap;
 use crate::spectral::rows::{Portable, integrate_row_body, sampled_row_terms};
 #[cfg(target_arch = "x86_64")]
@@ -92,5 +94,31 @@ impl RowBackend {
                 token.integrate_row(row, n, mono, maps, weights, m, xyz, scratch)
             }
         }
+    }
+}
+
+/// Every wavelength's sampled energy Σᵢⱼ F₀[i, j] A(i) A(j): rows in parallel (each row of `mono` read
+/// once for all wavelengths, its terms into `terms`, N × maps), then per wavelength the terms added in
+/// row order, so the bits do not depend on the thread count and equal [`crate::spectral::maps::sampled_energy`]'s; `backend` runs
+/// the rows.
+pub fn sampled_energies(
+    backend: RowBackend,
+    mono: &[f32],
+    n: usize,
+    maps: &[AxisMap],
+    terms: &mut [f64],
+    out: &mut [f64],
+) {
+    let l = maps.len();
+    if l == 0 {
+        return;
+    }
+    terms
+        .par_chunks_mut(l)
+        .zip(mono.par_chunks(n))
+        .enumerate()
+        .for_each(|(i, (terms, row))| backend.sampled_row_terms(i, row, maps, terms));
+    for (k, energy) in out.iter_mut().enumerate() {
+        *energy = terms.chunks_exact(l).map(|t| t[k]).sum();
     }
 }

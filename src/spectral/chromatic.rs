@@ -30,36 +30,10 @@
 use glam::DMat3;
 use rayon::prelude::*;
 
-use crate::spectral::backend::RowBackend;
+use crate::spectral::backend::{RowBackend, sampled_energies};
 use crate::spectral::maps::{AxisMap, Footprints, energy_gain};
 use crate::spectral::rows::BLEND_PAD;
 use crate::spectral::spectrum::SpectralSample;
-
-/// Every wavelength's sampled energy Σᵢⱼ F₀[i, j] A(i) A(j): rows in parallel (each row of `mono` read
-/// once for all wavelengths, its terms into `terms`, N × maps), then per wavelength the terms added in
-/// row order, so the bits do not depend on the thread count and equal [`crate::spectral::maps::sampled_energy`]'s; `backend` runs
-/// the rows.
-pub fn sampled_energies(
-    backend: RowBackend,
-    mono: &[f32],
-    n: usize,
-    maps: &[AxisMap],
-    terms: &mut [f64],
-    out: &mut [f64],
-) {
-    let l = maps.len();
-    if l == 0 {
-        return;
-    }
-    terms
-        .par_chunks_mut(l)
-        .zip(mono.par_chunks(n))
-        .enumerate()
-        .for_each(|(i, (terms, row))| backend.sampled_row_terms(i, row, maps, terms));
-    for (k, energy) in out.iter_mut().enumerate() {
-        *energy = terms.chunks_exact(l).map(|t| t[k]).sum();
-    }
-}
 
 /// The scaled chromatic integrator: per-wavelength maps and the XYZ → RGB matrix, made once.
 #[derive(Clone, Debug)]

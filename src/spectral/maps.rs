@@ -167,7 +167,7 @@ impl Footprints {
 }
 
 /// The sum of one wavelength's point samples, Σᵢⱼ F₀[i, j] A(i) A(j) (without s²; 0 if it reads nothing):
-/// the oracle of [`crate::spectral::chromatic::sampled_energies`], one wavelength at a time.
+/// the oracle of [`crate::spectral::backend::sampled_energies`], one wavelength at a time.
 pub fn sampled_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
     let Some((first, last)) = map.source_range() else {
         return 0.0;
