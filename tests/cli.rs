@@ -123,6 +123,20 @@ fn demo_runs_with_no_arguments_in_its_folder() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(dir.join("out/demo/state.csv").exists());
     assert!(String::from_utf8_lossy(&o.stdout).contains("out/demo/state.png"));
+    // One default display for every command: `render --scene demo` gives the demo's frame PNG.
+    let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+        .current_dir(&dir)
+        .args([
+            "render", "--scene", "demo", "--frames", "1", "--quiet", "--out", "one",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = |p: &str| std::fs::read(dir.join(p)).unwrap();
+    assert!(
+        png("one/frame_0000.png") == png("out/demo/frame_0000.png"),
+        "render --scene demo and demo tone map differently"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -460,4 +474,47 @@ fn numbers_in_errors_are_short() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2));
     assert!(err.contains("vfov_deg = 1e308: allowed 0.1..=170"), "{err}");
+}
+
+#[test]
+fn psf_exrs_are_normalised_by_luminance_or_per_channel() {
+    let dir = temp_dir("normalise");
+    let sums = |mode: &str| -> Vec<f64> {
+        let out = dir.join(mode);
+        let o = eyeglare(&[
+            "psf",
+            "--grid",
+            "128",
+            "--frames",
+            "1",
+            "--quiet",
+            "--normalise",
+            mode,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let image = exr::prelude::read_all_data_from_file(out.join("psf_0000.exr")).unwrap();
+        let exr::prelude::AnyChannels { list } = &image.layer_data[0].channel_data;
+        ["R", "G", "B"]
+            .iter()
+            .map(|name| {
+                let c = list.iter().find(|c| c.name.to_string() == *name).unwrap();
+                c.sample_data.levels_as_slice()[0]
+                    .values_as_f32()
+                    .map(f64::from)
+                    .sum()
+            })
+            .collect()
+    };
+    let channel = sums("channel");
+    for s in &channel {
+        assert!((s - 1.0).abs() < 1e-5, "per channel: {channel:?}");
+    }
+    // By luminance (the default): Y = 0.2126 R + 0.7152 G + 0.0722 B sums to 1, the channels do not.
+    let lum = sums("luminance");
+    let y = 0.2126 * lum[0] + 0.7152 * lum[1] + 0.0722 * lum[2];
+    assert!((y - 1.0).abs() < 1e-3, "luminance {y}: {lum:?}");
+    assert!((lum[0] - lum[2]).abs() > 0.05, "{lum:?}");
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -461,3 +461,37 @@ fn runs_that_cannot_fit_or_write_are_refused() {
     assert_eq!(std::fs::read(&file).unwrap(), b"x");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn a_files_format_comes_from_its_bytes_not_its_name() {
+    let dir = temp("format");
+    let mut png = Vec::new();
+    image::RgbImage::from_pixel(16, 16, image::Rgb([90, 90, 90]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    for (name, bytes) in [("exr_named.png", valid_exr()), ("png_named.exr", png)] {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_eyeglare"))
+            .args([
+                "apply",
+                path.to_str().unwrap(),
+                "--vfov-deg",
+                "10",
+                "--frames",
+                "1",
+                "--quiet",
+            ])
+            .args(["--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.join("frame_0000.exr").is_file(), "{name}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -77,6 +77,11 @@ pub(super) struct PsfArgs {
     /// Also write each frame's aperture transmission as aperture_NNNN.png (16-bit grey).
     #[arg(long)]
     pub(super) save_aperture: bool,
+    /// How the colour PSF EXRs are normalised: "luminance" (its luminance sums to 1; under equal-energy
+    /// light the channels then sum to about 1.2 / 0.95 / 0.91) or "channel" (each channel sums to 1, for
+    /// tools that convolve without renormalising).
+    #[arg(long, value_name = "MODE", default_value = "luminance", value_parser = ["luminance", "channel"])]
+    pub(super) normalise: String,
 }
 
 #[derive(Args, Debug)]

@@ -47,6 +47,7 @@ pub(super) fn psf(args: &PsfArgs) -> Result<(), Error> {
         PsfOptions {
             mono: args.mono,
             save_aperture: args.save_aperture,
+            normalise_channels: args.normalise == "channel",
         },
         &options,
     )
@@ -358,9 +359,9 @@ fn write_simulation(
 /// The demo: the built-in night street, 2 s at 24 fps, 960 × 540, 512² PSFs, with glare, into `out`
 /// (replacing its own earlier output: the demo is reproducible), with a contact sheet.
 pub fn demo(out: &Path, quiet: bool) -> Result<(), Error> {
-    let mut config = Config::default();
-    // Highlights roll off instead of clipping, so the glare reads on screen.
-    config.tonemap.curve = crate::config::ToneCurve::Filmic;
+    // The default config, as every command's: the same EXRs give the same PNGs (the default filmic
+    // curve rolls highlights off instead of clipping them, so the glare reads on screen).
+    let config = Config::default();
     let frames = (2.0 * config.run.fps).round() as u64;
     if !quiet {
         println!(

@@ -171,7 +171,7 @@ pub enum ToneCurve {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TonemapConfig {
-    /// "gamma" or "filmic". Default "gamma".
+    /// "gamma" or "filmic". Default "filmic", for every command.
     pub curve: ToneCurve,
     /// Fixed exposure in EV: scale 2^EV / (1 cd/m²). Default unset: automatic, the eye's adaptation
     /// luminance maps to 0.18.
@@ -181,7 +181,7 @@ pub struct TonemapConfig {
 impl Default for TonemapConfig {
     fn default() -> Self {
         Self {
-            curve: ToneCurve::Gamma,
+            curve: ToneCurve::Filmic,
             exposure_ev: None,
         }
     }

@@ -25,6 +25,16 @@ pub struct PsfOptions {
     pub mono: bool,
     /// Also write aperture PNGs.
     pub save_aperture: bool,
+    /// Scale each channel of the colour PSF EXRs to sum 1 (`--normalise channel`); by default the PSF's
+    /// luminance sums to 1.
+    pub normalise_channels: bool,
+}
+
+/// `plane` scaled to sum 1 (a plane summing to 0 stays 0).
+fn unit_sum(plane: &[f32]) -> Vec<f32> {
+    let sum: f64 = plane.iter().map(|&v| f64::from(v)).sum();
+    let scale = if sum > 0.0 { (1.0 / sum) as f32 } else { 0.0 };
+    plane.iter().map(|&v| v * scale).collect()
 }
 
 /// The EXR header of frame `frame`'s PSF.
@@ -122,6 +132,7 @@ pub fn psf_series(
     let run_options = serde_json::json!({
         "mono": psf_options.mono,
         "save_aperture": psf_options.save_aperture,
+        "normalise_channels": psf_options.normalise_channels,
     });
     let inputs = hash_inputs(options)?;
     let start = RunRecord {
@@ -156,10 +167,13 @@ pub fn psf_series(
                 )
             } else {
                 let [r, g, b] = &psf.rgb;
-                (
-                    psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, exr_path)?,
-                    log_preview(n, [r, g, b], 6.0),
-                )
+                let exr = if psf_options.normalise_channels {
+                    let [r, g, b] = [r, g, b].map(|plane| unit_sum(plane));
+                    psf_exr_bytes(n, &[("R", &r), ("G", &g), ("B", &b)], &header, exr_path)?
+                } else {
+                    psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, exr_path)?
+                };
+                (exr, log_preview(n, [r, g, b], 6.0))
             };
             write_atomic(exr_path, &exr)?;
             write_atomic(png_path, &png_rgb8(n as u32, n as u32, preview, png_path)?)?;

@@ -31,6 +31,20 @@ fn open_source(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> 
         })
 }
 
+/// Whether `source` starts with OpenEXR's magic number (76 2f 31 01): a file's format is told from its
+/// bytes, not its name, so an EXR named `.png` (or a PNG named `.exr`) is read as what it is.
+fn starts_as_exr(
+    source: &mut std::io::BufReader<std::fs::File>,
+    path: &Path,
+) -> Result<bool, Error> {
+    use std::io::BufRead;
+    let head = source.fill_buf().map_err(|e| Error::Read {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    Ok(head.starts_with(&[0x76, 0x2f, 0x31, 0x01]))
+}
+
 /// Reads an EXR's header and refuses sides outside 1..=`MAX_IMAGE_SIDE` before any pixel is
 /// allocated; leaves `source` at its start.
 fn check_exr_size(
@@ -99,10 +113,9 @@ fn decode_image(
 /// Reads a grey aperture image (PNG: luminance / max code; EXR: the Y channel, else R, else the first)
 /// and resamples it bilinearly to `n` × `n` over the whole grid. Values are clamped to 0..=1.
 pub fn load_aperture_image(path: &Path, n: usize) -> Result<Vec<f32>, Error> {
-    let is_exr = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    aperture_from_source(&mut open_source(path)?, is_exr, n, path)
+    let mut source = open_source(path)?;
+    let is_exr = starts_as_exr(&mut source, path)?;
+    aperture_from_source(&mut source, is_exr, n, path)
 }
 
 /// [`load_aperture_image`] on an open source; `path` names it in messages.
@@ -204,10 +217,9 @@ pub fn load_input_frame(
     peak_cd_m2: f64,
     negative: NegativeSamples,
 ) -> Result<(crate::util::image::HdrImage, Option<String>), Error> {
-    let is_exr = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    let mut image = input_frame_from_source(&mut open_source(path)?, is_exr, peak_cd_m2, path)?;
+    let mut source = open_source(path)?;
+    let is_exr = starts_as_exr(&mut source, path)?;
+    let mut image = input_frame_from_source(&mut source, is_exr, peak_cd_m2, path)?;
     let warning = clamp_negative(&mut image, negative, path)?;
     Ok((image, warning))
 }
