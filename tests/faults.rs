@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use eyeglare::util::image::HdrImage;
+
 fn eyeglare() -> Command {
     Command::new(env!("CARGO_BIN_EXE_eyeglare"))
 }
@@ -378,5 +380,96 @@ fn a_long_psf_run_keeps_its_memory_flat() {
         "resident memory grew {:.1} %",
         100.0 * growth
     );
+    let _ = std::fs::remove_dir_all(base);
+}
+
+/// Runs eyeglare with `args` and returns its peak resident memory in bytes (`wait4`'s rusage).
+fn peak_rss(args: &[String]) -> u64 {
+    let child = eyeglare()
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value to be filled; wait4 reaps this test's own child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(waited, pid);
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        "{args:?}: status {status}"
+    );
+    // ru_maxrss is in KiB on Linux.
+    usage.ru_maxrss as u64 * 1024
+}
+
+#[test]
+fn the_memory_estimate_bounds_the_peak() {
+    use eyeglare::export::memory::estimate_bytes;
+    let base = temp("rss");
+    std::fs::create_dir_all(&base).unwrap();
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<String>>();
+    // PSF series over grid sizes.
+    for grid in [256u32, 512, 1024] {
+        let out = base.join(format!("psf{grid}"));
+        let args = s(&[
+            "psf",
+            "--grid",
+            &grid.to_string(),
+            "--frames",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let peak = peak_rss(&args);
+        let mut config = eyeglare::Config::default();
+        config.aperture.grid = grid;
+        let estimate = estimate_bytes(&config, None, 0);
+        eprintln!(
+            "psf {grid}²: peak {:.1} MB, estimate {:.1} MB",
+            peak as f64 / 1e6,
+            estimate as f64 / 1e6
+        );
+        assert!(
+            peak <= estimate,
+            "psf {grid}²: peak {peak} B above the estimate {estimate} B"
+        );
+    }
+    // apply over frame sizes (512² PSFs, no margin).
+    for (w, h) in [(640usize, 360usize), (1280, 720)] {
+        let mut img = HdrImage::new(w, h);
+        img.rgb.iter_mut().for_each(|p| *p = [0.5; 3]);
+        img.rgb[h / 2 * w + w / 3] = [1e5; 3];
+        let input = base.join(format!("in{w}.exr"));
+        std::fs::write(
+            &input,
+            eyeglare::io::exr::hdr_exr_bytes(&img, 0, 0.0, None, &input).unwrap(),
+        )
+        .unwrap();
+        let out = base.join(format!("apply{w}"));
+        let args = s(&[
+            "apply",
+            input.to_str().unwrap(),
+            "--vfov-deg",
+            "40",
+            "--frames",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let peak = peak_rss(&args);
+        let estimate = estimate_bytes(&eyeglare::Config::default(), Some((w, h, 0)), 0);
+        eprintln!(
+            "apply {w}x{h}: peak {:.1} MB, estimate {:.1} MB",
+            peak as f64 / 1e6,
+            estimate as f64 / 1e6
+        );
+        assert!(
+            peak <= estimate,
+            "apply {w}x{h}: peak {peak} B above the estimate {estimate} B"
+        );
+    }
     let _ = std::fs::remove_dir_all(base);
 }

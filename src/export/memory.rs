@@ -2,13 +2,18 @@
 //! against what the machine has (`MemAvailable` in /proc/meminfo), so a run that cannot fit is refused
 //! with the estimate in the message instead of dying half-way.
 //!
-//! The estimate counts the per-run buffers: the aperture grid (transmission, field, static map: 16 B per
-//! sample), the PSF planes and plans (mono, RGB, FFT work, chromatic scratch and summed-area table: about
-//! 56 B per sample, plus 24 B per sample for the exact mode's XYZ planes and 16 B per sample and
-//! wavelength for its chirp-z plans; 4 B per sample for the scaled mode's band PSF with chromatic
-//! aberration), the frame with its margin (source, bright and convolved planes:
-//! 36 B per pixel), the convolver (3 channels × 2 spectra of (W_pad/2 + 1) × H_pad complex: 48 B per padded
-//! half-pixel) and the rendered scene (about 200 B per triangle for triangles, BVH and prepared copies).
+//! The estimate is an upper bound of the peak resident memory (tested: `tests/faults.rs` measures
+//! the peak RSS of runs over a grid of sizes). It counts a fixed base of 48 MiB (the binary, the thread
+//! pool, the CIE tables and the wide model's axis) and the per-run buffers:
+//! - the aperture grid (transmission, field, static map): 16 B per sample;
+//! - the PSF planes and plans (mono, RGB, FFT work, chromatic scratch, summed-area table, wide tables):
+//!   64 B per sample, plus 4 B per sample for the scaled mode's band PSF with chromatic aberration, or
+//!   24 B per sample for the exact mode's XYZ planes and 16 B per sample and wavelength for its chirp-z
+//!   plans;
+//! - the frame with its margin (source, bright and convolved planes, the wide part's levels): 44 B per
+//!   pixel, and 12 B per output pixel;
+//! - the convolver (3 channels × 2 spectra of (W_pad/2 + 1) × H_pad complex): 48 B per padded half-pixel;
+//! - the rendered scene: about 200 B per triangle (triangles, BVH and prepared copies).
 
 use crate::config::{Chromatic, Config};
 use crate::error::Error;
@@ -21,7 +26,8 @@ pub fn estimate_bytes(
 ) -> u64 {
     let n = u64::from(config.aperture.grid);
     let samples = n * n;
-    let mut bytes = samples * 16 + samples * 56;
+    // Measured on 2026-12-16: 78 B per sample of the PSF grid on top of about 12 MB (psf, 512²–2048²).
+    let mut bytes = BASE_BYTES + samples * 16 + samples * 64;
     if config.optics.chromatic == Chromatic::Exact {
         bytes += samples * 24 + samples * 16 * u64::from(config.optics.wavelengths);
     } else if config.optics.lca {
@@ -29,12 +35,18 @@ pub fn estimate_bytes(
     }
     if let Some((w, h, m)) = frame {
         let (fw, fh) = ((w + 2 * m) as u64, (h + 2 * m) as u64);
-        bytes += fw * fh * 36 + (w * h) as u64 * 12;
+        bytes += fw * fh * 44 + (w * h) as u64 * 12;
         let (pw, ph) = (fw + 2 * m as u64 + 1, fh + 2 * m as u64 + 1);
         bytes += 3 * 2 * (pw / 2 + 1) * ph * 8;
     }
     bytes + triangles as u64 * 200
 }
+
+/// The fixed part of every run's memory, bytes.
+const BASE_BYTES: u64 = 48 << 20;
+
+/// The share of the available memory a run may plan to use.
+pub const MAX_SHARE: f64 = 0.8;
 
 /// `MemAvailable` of this machine in bytes, if known.
 pub fn available_bytes() -> Option<u64> {
@@ -44,15 +56,19 @@ pub fn available_bytes() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// Refuses a run whose estimate exceeds the available memory.
+/// Refuses a run whose estimate exceeds [`MAX_SHARE`] of the available memory (the rest is left to the
+/// page cache and the system).
 pub fn check_fits(estimate: u64, what: &str) -> Result<(), Error> {
     match available_bytes() {
-        Some(available) if estimate > available => Err(Error::Usage(format!(
-            "{what}: needs about {:.1} GiB, allowed at most the {:.1} GiB this machine has available \
-             (lower aperture.grid, the frame size or glare.max_margin_px)",
-            estimate as f64 / (1u64 << 30) as f64,
-            available as f64 / (1u64 << 30) as f64
-        ))),
+        Some(available) if estimate as f64 > MAX_SHARE * available as f64 => {
+            Err(Error::Usage(format!(
+                "{what}: needs about {:.1} GiB, allowed at most {:.1} GiB (80 % of the {:.1} GiB this \
+                 machine has available; lower aperture.grid, the frame size or glare.max_margin_px)",
+                estimate as f64 / (1u64 << 30) as f64,
+                MAX_SHARE * available as f64 / (1u64 << 30) as f64,
+                available as f64 / (1u64 << 30) as f64
+            )))
+        }
         _ => Ok(()),
     }
 }
