@@ -31,5 +31,19 @@ fn main() {
         }
         default(info);
     }));
-    std::process::exit(eyeglare::app::cli::main());
+    let code = eyeglare::app::cli::main();
+    // For the memory tests: the process's own peak resident memory (VmHWM of this program's address
+    // space, which starts at exec, so a parent's pages never count).
+    if std::env::var_os("EYEGLARE_REPORT_PEAK_RSS").is_some()
+        && let Some(kib) = std::fs::read_to_string("/proc/self/status")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("VmHWM:"))
+                    .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+            })
+    {
+        eprintln!("eyeglare: peak resident memory {} bytes", kib * 1024);
+    }
+    std::process::exit(code);
 }

@@ -383,26 +383,21 @@ fn a_long_psf_run_keeps_its_memory_flat() {
     let _ = std::fs::remove_dir_all(base);
 }
 
-/// Runs eyeglare with `args` and returns its peak resident memory in bytes (`wait4`'s rusage).
+/// Runs eyeglare with `args` and returns its peak resident memory in bytes, as it reports it with
+/// `EYEGLARE_REPORT_PEAK_RSS` (its VmHWM: the address space made at exec, so this test's own pages,
+/// which a forked child's rusage would count, do not).
 fn peak_rss(args: &[String]) -> u64 {
-    let child = eyeglare()
+    let o = eyeglare()
+        .env("EYEGLARE_REPORT_PEAK_RSS", "1")
         .args(args)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
+        .output()
         .unwrap();
-    let pid = child.id() as libc::pid_t;
-    let mut status = 0;
-    // SAFETY: an all-zero rusage is a valid value to be filled; wait4 reaps this test's own child.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    assert_eq!(waited, pid);
-    assert!(
-        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
-        "{args:?}: status {status}"
-    );
-    // ru_maxrss is in KiB on Linux.
-    usage.ru_maxrss as u64 * 1024
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{args:?}: {err}");
+    err.lines()
+        .find_map(|l| l.strip_prefix("eyeglare: peak resident memory "))
+        .and_then(|l| l.strip_suffix(" bytes")?.parse().ok())
+        .unwrap_or_else(|| panic!("no peak reported: {err}"))
 }
 
 #[test]
