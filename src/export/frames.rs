@@ -84,12 +84,19 @@ pub fn prepare_output(
     Ok(lock)
 }
 
-/// Whether `out` holds an earlier demo run (its `run.json` says `"command": "demo"`).
+/// Whether `out` holds an earlier demo run: its `run.json` says `"command": "demo"`, or (folders the
+/// demo wrote before it recorded its own name) `"render"` beside a `contact.png`, which only the demo
+/// writes.
 fn holds_demo_run(out: &Path) -> bool {
-    std::fs::read_to_string(out.join("run.json"))
+    let command = std::fs::read_to_string(out.join("run.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v.get("command").and_then(|c| c.as_str()) == Some("demo"))
+        .and_then(|v| v.get("command").and_then(|c| c.as_str()).map(str::to_string));
+    match command.as_deref() {
+        Some("demo") => true,
+        Some("render") => out.join("contact.png").is_file(),
+        _ => false,
+    }
 }
 
 /// The hashes of the run's input files.
