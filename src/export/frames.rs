@@ -91,7 +91,11 @@ fn holds_demo_run(out: &Path) -> bool {
     let command = std::fs::read_to_string(out.join("run.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v.get("command").and_then(|c| c.as_str()).map(str::to_string));
+        .and_then(|v| {
+            v.get("command")
+                .and_then(|c| c.as_str())
+                .map(str::to_string)
+        });
     match command.as_deref() {
         Some("demo") => true,
         Some("render") => out.join("contact.png").is_file(),
