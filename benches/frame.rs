@@ -10,15 +10,16 @@ use bevy_ecs::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use eyeglare::systems::{compute_psf, integrate_spectrum, rasterise_aperture};
 
-fn psf_frame(c: &mut Criterion) {
-    let mut group = c.benchmark_group("psf_frame");
-    for threads in support::THREADS {
-        let pool = support::pool(threads);
+/// PSF frames of the eye `config` (its grid set per size) in group `name`, at each of `threads`.
+fn psf_frames(c: &mut Criterion, name: &str, threads: &[usize], config: &eyeglare::Config) {
+    let mut group = c.benchmark_group(name);
+    for &t in threads {
+        let pool = support::pool(t);
         for &n in support::grids() {
-            let mut sim = support::eye(n, 32);
+            let mut sim = support::eye_with(n, 32, config);
             let mut schedule = Schedule::default();
             schedule.add_systems((rasterise_aperture, compute_psf, integrate_spectrum).chain());
-            group.bench_with_input(BenchmarkId::new(format!("{threads}t"), n), &n, |b, _| {
+            group.bench_with_input(BenchmarkId::new(format!("{t}t"), n), &n, |b, _| {
                 b.iter(|| pool.install(|| schedule.run(&mut sim.world)))
             });
         }
@@ -26,30 +27,14 @@ fn psf_frame(c: &mut Criterion) {
     group.finish();
 }
 
-/// The PSF frame without chromatic aberration (`optics.lca = false`): one rescaled FFT.
-fn psf_frame_without_lca(c: &mut Criterion) {
-    let mut group = c.benchmark_group("psf_frame_without_lca");
-    let mut config = eyeglare::Config::default();
-    config.optics.lca = false;
-    let pool = support::pool(2);
-    for &n in support::grids() {
-        let mut sim = support::eye_with(n, 32, &config);
-        let mut schedule = Schedule::default();
-        schedule.add_systems((rasterise_aperture, compute_psf, integrate_spectrum).chain());
-        group.bench_with_input(BenchmarkId::new("2t", n), &n, |b, _| {
-            b.iter(|| pool.install(|| schedule.run(&mut sim.world)))
-        });
-    }
-    group.finish();
-}
-
-fn glare_frame(c: &mut Criterion) {
-    let mut group = c.benchmark_group("glare_frame");
-    for threads in support::THREADS {
-        let pool = support::pool(threads);
+/// Glare frames of the eye `config` over the image sizes in group `name`, at each of `threads`.
+fn glare_frames(c: &mut Criterion, name: &str, threads: &[usize], config: &eyeglare::Config) {
+    let mut group = c.benchmark_group(name);
+    for &t in threads {
+        let pool = support::pool(t);
         for &(w, h) in support::images() {
-            let mut sim = support::frame_world(w, h);
-            let id = BenchmarkId::new(format!("{threads}t"), format!("{w}x{h}"));
+            let mut sim = support::frame_world_with(w, h, config);
+            let id = BenchmarkId::new(format!("{t}t"), format!("{w}x{h}"));
             group.bench_function(id, |b| {
                 b.iter(|| pool.install(|| std::hint::black_box(sim.step().pupil_mm)))
             });
@@ -58,37 +43,48 @@ fn glare_frame(c: &mut Criterion) {
     group.finish();
 }
 
-/// The same frames with the near field alone (`optics.wide_scatter = false`): the wide part's cost is
-/// the difference, measured side by side in one run.
-fn glare_frame_near_only(c: &mut Criterion) {
-    let mut group = c.benchmark_group("glare_frame_near_only");
+/// The default eye with `change` applied.
+fn eye_config(change: impl FnOnce(&mut eyeglare::Config)) -> eyeglare::Config {
     let mut config = eyeglare::Config::default();
-    config.optics.wide_scatter = false;
-    let pool = support::pool(2);
-    for &(w, h) in support::images() {
-        let mut sim = support::frame_world_with(w, h, &config);
-        let id = BenchmarkId::new("2t", format!("{w}x{h}"));
-        group.bench_function(id, |b| {
-            b.iter(|| pool.install(|| std::hint::black_box(sim.step().pupil_mm)))
-        });
-    }
-    group.finish();
+    change(&mut config);
+    config
+}
+
+fn psf_frame(c: &mut Criterion) {
+    psf_frames(
+        c,
+        "psf_frame",
+        &support::THREADS,
+        &eyeglare::Config::default(),
+    );
+}
+
+/// The PSF frame without chromatic aberration (`optics.lca = false`): one rescaled FFT.
+fn psf_frame_without_lca(c: &mut Criterion) {
+    let config = eye_config(|c| c.optics.lca = false);
+    psf_frames(c, "psf_frame_without_lca", &[2], &config);
+}
+
+fn glare_frame(c: &mut Criterion) {
+    glare_frames(
+        c,
+        "glare_frame",
+        &support::THREADS,
+        &eyeglare::Config::default(),
+    );
 }
 
 /// The glare frames without chromatic aberration.
 fn glare_frame_without_lca(c: &mut Criterion) {
-    let mut group = c.benchmark_group("glare_frame_without_lca");
-    let mut config = eyeglare::Config::default();
-    config.optics.lca = false;
-    let pool = support::pool(2);
-    for &(w, h) in support::images() {
-        let mut sim = support::frame_world_with(w, h, &config);
-        let id = BenchmarkId::new("2t", format!("{w}x{h}"));
-        group.bench_function(id, |b| {
-            b.iter(|| pool.install(|| std::hint::black_box(sim.step().pupil_mm)))
-        });
-    }
-    group.finish();
+    let config = eye_config(|c| c.optics.lca = false);
+    glare_frames(c, "glare_frame_without_lca", &[2], &config);
+}
+
+/// The same frames with the near field alone (`optics.wide_scatter = false`): the wide part's cost is
+/// the difference, measured side by side in one run.
+fn glare_frame_near_only(c: &mut Criterion) {
+    let config = eye_config(|c| c.optics.wide_scatter = false);
+    glare_frames(c, "glare_frame_near_only", &[2], &config);
 }
 
 criterion_group! { name = benches; config = support::criterion(); targets = psf_frame, psf_frame_without_lca, glare_frame, glare_frame_without_lca, glare_frame_near_only }

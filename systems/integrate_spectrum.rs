@@ -34,7 +34,7 @@ pub fn integrate_spectrum(
     }
     let radius_mm = phase_radius(&optics, &grid);
     sample_coefficients(&optics, &grid, radius_mm, &mut plans.coefficients);
-    if optics.lca_d.iter().any(|&d| d != 0.0) {
+    if optics.has_lca() {
         warn_chromatic_aliasing(
             &optics,
             &grid,
@@ -46,7 +46,7 @@ pub fn integrate_spectrum(
     let Psf { mono, rgb, .. } = &mut *psf;
     match optics.chromatic {
         // Normalised inside (folded into the wavelength weights).
-        Chromatic::Scaled if plans.band_mono.is_empty() => plans.scaled.integrate(mono, rgb),
+        Chromatic::Scaled if !optics.has_lca() => plans.scaled.integrate(mono, rgb),
         Chromatic::Scaled => banded(&grid, radius_mm, &mut plans, rgb),
         Chromatic::Exact => {
             exact(&optics, &grid, &mut plans, rgb);
@@ -93,16 +93,16 @@ fn warn_chromatic_aliasing(
     let dx = grid.geometry.spacing_mm();
     let weight = |i: usize| optics.samples[i].xyz.element_sum().max(0.0);
     let total: f64 = (0..optics.samples.len()).map(weight).sum();
-    let aliased: Vec<usize> = (0..coefficients.len())
-        .filter(|&i| max_phase_step(coefficients[i], radius_mm, dx) > std::f64::consts::FRAC_PI_2)
-        .collect();
-    let share: f64 = aliased.iter().map(|&i| weight(i)).sum::<f64>() / total.max(f64::MIN_POSITIVE);
+    // Per frame, so without allocating: the aliased samples are walked twice.
+    let aliased = || {
+        (0..coefficients.len()).filter(|&i| {
+            max_phase_step(coefficients[i], radius_mm, dx) > std::f64::consts::FRAC_PI_2
+        })
+    };
+    let share: f64 = aliased().map(weight).sum::<f64>() / total.max(f64::MIN_POSITIVE);
     if share > 0.01 {
         warnings.phase_aliasing = true;
-        let longest = aliased
-            .iter()
-            .map(|&i| optics.samples[i].nm)
-            .fold(0.0, f64::max);
+        let longest = aliased().map(|i| optics.samples[i].nm).fold(0.0, f64::max);
         warnings.messages.push(format!(
             "with the eye's chromatic aberration the defocus phase aliases at the pupil rim for wavelengths \
              up to {longest:.0} nm ({:.1} % of the light) at {:.2} mm; use a larger aperture.grid or \

@@ -17,10 +17,7 @@ use crate::aperture::{
     ApertureGrid, GridGeometry, coverage, grid_needed, lash_polyline, lid_coverage, max_phase_step,
     multiply_disc, multiply_segment, phase_coefficient, write_field,
 };
-use crate::config::ImageMode;
-
-/// The largest `aperture.grid` the config allows.
-const MAX_GRID: usize = 4096;
+use crate::config::{ImageMode, MAX_GRID};
 use crate::eye::components::{
     Accommodation, Eyelash, Eyelid, LensParticle, LidSide, Pupil, VitreousParticle,
 };
@@ -98,7 +95,7 @@ pub fn rasterise_aperture(
     if step > std::f64::consts::FRAC_PI_2 && !warnings.phase_aliasing {
         warnings.phase_aliasing = true;
         let needed = grid_needed(n, step);
-        let advice = if needed <= MAX_GRID {
+        let advice = if needed <= MAX_GRID as usize {
             format!("use aperture.grid >= {needed} for {defocus_d:.3} D at {diameter_mm:.2} mm")
         } else {
             // No allowed grid resolves it: say how far the phase must come down at the largest one.

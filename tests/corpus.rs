@@ -99,6 +99,14 @@ fn exr_with_sample(x: usize, y: usize, channel: usize, value: f32) -> Vec<u8> {
             AnyChannel::new("B", plane(2)),
         ]),
     );
+    exr_of(layer)
+}
+
+/// A layer written by the exr crate itself (eyeglare's writer refuses what some cases need).
+fn exr_of(
+    layer: exr::prelude::Layer<exr::prelude::AnyChannels<exr::prelude::FlatSamples>>,
+) -> Vec<u8> {
+    use exr::prelude::*;
     let mut bytes = std::io::Cursor::new(Vec::new());
     Image::from_layer(layer)
         .write()
@@ -203,12 +211,7 @@ fn malformed_images_are_refused() {
                 FlatSamples::F32(vec![0.5; 64])
             )]),
         );
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        Image::from_layer(layer)
-            .write()
-            .to_buffered(&mut bytes)
-            .unwrap();
-        bytes.into_inner()
+        exr_of(layer)
     };
     let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
         (

@@ -57,3 +57,6 @@ pub use keys::{Allowed, KEYS, KeySpec};
 pub use lids::*;
 pub use optics::*;
 pub use parts::*;
+
+/// The largest `aperture.grid`.
+pub const MAX_GRID: u32 = 4096;

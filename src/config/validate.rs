@@ -192,7 +192,7 @@ fn bad(key: &str, value: String, allowed: &str) -> ConfigError {
 
 /// Whether n is 2^a·3^b within 64..=4096.
 pub fn is_2a3b(n: u32) -> bool {
-    if !(64..=4096).contains(&n) {
+    if !(64..=crate::config::MAX_GRID).contains(&n) {
         return false;
     }
     let mut m = n;

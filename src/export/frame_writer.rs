@@ -20,8 +20,9 @@ use crate::util::image::HdrImage;
 /// thumbnail for the contact sheet.
 pub(crate) struct FrameWriter<'a> {
     pub(crate) config: &'a Config,
-    /// The frames' vertical field of view, degrees (recorded in their EXRs).
-    pub(crate) vfov_deg: f64,
+    /// The frames' vertical field of view and central pixel's angular size, degrees (recorded in their
+    /// EXRs).
+    pub(crate) angles: (f64, f64),
     /// Keep every sixth frame's thumbnail for the contact sheet.
     pub(crate) contact_sheet: bool,
     /// The thumbnails kept, with their frame numbers.
@@ -47,7 +48,7 @@ impl FrameWriter<'_> {
                 frame_image,
                 frame,
                 state.time_s,
-                Some(self.vfov_deg),
+                Some(self.angles),
                 &paths.exr,
             )?,
         )?;
@@ -84,7 +85,7 @@ impl FrameWriter<'_> {
             let only = glare_only(sim);
             write_atomic(
                 path,
-                &hdr_exr_bytes(&only, frame, state.time_s, Some(self.vfov_deg), path)?,
+                &hdr_exr_bytes(&only, frame, state.time_s, Some(self.angles), path)?,
             )?;
         }
         Ok(())

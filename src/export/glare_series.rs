@@ -17,7 +17,7 @@ use crate::export::frames::{
 use crate::export::image_adaptation::{follow_image, hand_over_to_images, start_adaptation};
 use crate::export::preview::write_preview;
 use crate::export::record::{GlareRecord, RunRecord};
-use crate::glare::composite::{Composite, SourceFrame};
+use crate::glare::composite::{Composite, SourceFrame, degrees_per_pixel};
 use crate::io::atomic::write_atomic;
 use crate::io::png::png_rgb8;
 use crate::io::read::NegativeSamples;
@@ -260,7 +260,7 @@ pub fn glare_series(
     };
     let mut writer = FrameWriter {
         config: &run.config,
-        vfov_deg: run.vfov_deg,
+        angles: (run.vfov_deg, degrees_per_pixel(run.vfov_deg, run.height)),
         contact_sheet: glare.contact_sheet,
         thumbnails: Vec::new(),
     };

@@ -171,13 +171,13 @@ pub fn sort_header_attributes(bytes: &mut [u8]) -> Option<()> {
 }
 
 /// Encodes an HDR RGB image (cd/m²) as a float32 EXR with frame attributes, in memory. With the frame's
-/// vertical field of view `vfov_deg` it records `vfovDeg` and `degreesPerPixel`, the central pixel's
-/// angular size atan(2 tan(φ/2)/H).
+/// `angles`, (vertical field of view, the central pixel's angular size) in degrees, it records `vfovDeg`
+/// and `degreesPerPixel`.
 pub fn hdr_exr_bytes(
     image: &crate::util::image::HdrImage,
     frame: u64,
     time_s: f64,
-    vfov_deg: Option<f64>,
+    angles: Option<(f64, f64)>,
     path: &Path,
 ) -> Result<Vec<u8>, Error> {
     let plane = |c: usize| image.rgb.iter().map(|p| p[c]).collect::<Vec<f32>>();
@@ -198,10 +198,7 @@ pub fn hdr_exr_bytes(
         Text::from("units"),
         AttributeValue::Text(Text::from("cd/m2 (linear Rec.709)")),
     );
-    if let Some(vfov) = vfov_deg {
-        let dpp = (2.0 * (0.5 * vfov.to_radians()).tan() / image.height.max(1) as f64)
-            .atan()
-            .to_degrees();
+    if let Some((vfov, dpp)) = angles {
         attributes
             .other
             .insert(Text::from("vfovDeg"), AttributeValue::F32(vfov as f32));

@@ -99,6 +99,11 @@ pub struct Optics {
 }
 
 impl Optics {
+    /// Whether the wavelengths' defocus differs (the eye's chromatic aberration is on).
+    pub fn has_lca(&self) -> bool {
+        self.lca_d.iter().any(|&d| d != 0.0)
+    }
+
     /// Builds the optics settings; reads the spectrum CSV and aperture image named in the config.
     pub fn from_config(config: &Config) -> Result<Self, Error> {
         let spectrum = Spectrum::from_config(&config.optics)?;
@@ -171,8 +176,7 @@ impl PsfPlans {
                 .collect(),
             Chromatic::Scaled => Vec::new(),
         };
-        let banded =
-            optics.chromatic == Chromatic::Scaled && optics.lca_d.iter().any(|&d| d != 0.0);
+        let banded = optics.chromatic == Chromatic::Scaled && optics.has_lca();
         Self {
             fft: Fft2::new(n),
             scaled: ScaledChromatic::new(

@@ -32,7 +32,7 @@ use rayon::prelude::*;
 
 use crate::spectral::backend::{RowBackend, sampled_energies};
 use crate::spectral::maps::{AxisMap, Footprints, energy_gain};
-use crate::spectral::rows::BLEND_PAD;
+use crate::spectral::rows::{BLEND_PAD, xyz_to_rgb_in_place};
 use crate::spectral::spectrum::SpectralSample;
 
 /// The scaled chromatic integrator: per-wavelength maps and the XYZ → RGB matrix, made once.
@@ -132,14 +132,7 @@ impl ScaledChromatic {
         xs.par_chunks_mut(n)
             .zip(ys.par_chunks_mut(n))
             .zip(zs.par_chunks_mut(n))
-            .for_each(|((xs, ys), zs)| {
-                for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
-                    let (x, y, z) = (*r * inv, *g * inv, *b * inv);
-                    *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;
-                    *g = m[1][0] * x + m[1][1] * y + m[1][2] * z;
-                    *b = m[2][0] * x + m[2][1] * y + m[2][2] * z;
-                }
-            });
+            .for_each(|((xs, ys), zs)| xyz_to_rgb_in_place(m, inv, [xs, ys, zs]));
     }
 
     /// This frame's energy gains of the wavelengths `band` for `mono` (the quadratic forms in parallel

@@ -121,11 +121,17 @@ pub(crate) fn integrate_row_body<G: RowGather>(
             [&mut xs[lo..hi], &mut ys[lo..hi], &mut zs[lo..hi]],
         );
     }
-    let Some(m) = m else {
-        return;
-    };
+    if let Some(m) = m {
+        xyz_to_rgb_in_place(m, 1.0, [xs, ys, zs]);
+    }
+}
+
+/// Rows of X, Y, Z turned into R, G, B in place: M·(scale·XYZ) (a scale of 1 changes no bit).
+#[inline(always)]
+pub(crate) fn xyz_to_rgb_in_place(m: &[[f32; 3]; 3], scale: f32, rows: [&mut [f32]; 3]) {
+    let [xs, ys, zs] = rows;
     for ((r, g), b) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
-        let (x, y, z) = (*r, *g, *b);
+        let (x, y, z) = (*r * scale, *g * scale, *b * scale);
         *r = m[0][0] * x + m[0][1] * y + m[0][2] * z;
         *g = m[1][0] * x + m[1][1] * y + m[1][2] * z;
         *b = m[2][0] * x + m[2][1] * y + m[2][2] * z;
