@@ -109,7 +109,8 @@ impl Renderer {
     /// Emission and sky at `hit`, and the surface for its light terms (`None` where it reflects nothing).
     fn surface(&self, ray: &Ray, hit: &Hit, sky: Vec3) -> (Vec3, Option<Surface>) {
         let tri = &self.bvh.triangles[hit.triangle as usize];
-        let material = self.scene.materials[tri.material as usize];
+        let original = self.bvh.original[hit.triangle as usize] as usize;
+        let (kd, ke) = self.scene.surface_colours(original, tri.material, hit.uv);
         let p = ray.origin + ray.dir * hit.t;
         let mut n = tri.normal();
         if n.dot(ray.dir) > 0.0 {
@@ -120,7 +121,7 @@ impl Renderer {
         let shading = self
             .scene
             .normals
-            .get(self.bvh.original[hit.triangle as usize] as usize)
+            .get(original)
             .copied()
             .flatten()
             .map(|[n0, n1, n2]| {
@@ -131,8 +132,8 @@ impl Renderer {
             .filter(|s| *s != Vec3::ZERO)
             .unwrap_or(n);
         // Emission and the unshadowed sky term.
-        let l = material.ke + material.kd * sky;
-        if material.kd == Vec3::ZERO {
+        let l = ke + kd * sky;
+        if kd == Vec3::ZERO {
             return (l, None);
         }
         // Start shadow rays a relative epsilon off the surface, skipping the triangle itself.
@@ -140,7 +141,7 @@ impl Renderer {
         (
             l,
             Some(Surface {
-                kd_over_pi: material.kd * std::f32::consts::FRAC_1_PI,
+                kd_over_pi: kd * std::f32::consts::FRAC_1_PI,
                 n: shading,
                 origin,
             }),

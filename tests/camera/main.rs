@@ -6,6 +6,7 @@
 mod common;
 
 mod bvh;
+mod gltf;
 mod packets;
 mod scenes;
 mod shading;
@@ -57,6 +58,7 @@ fn emitter_scene(centre: Vec3, side: f32, camera: CameraConfig) -> Scene {
         materials: vec![Material {
             kd: Vec3::ZERO,
             ke: Vec3::splat(1000.0),
+            ..Material::default()
         }],
         lights: vec![],
         sky: Sky {
@@ -64,7 +66,7 @@ fn emitter_scene(centre: Vec3, side: f32, camera: CameraConfig) -> Scene {
             colour: [1.0, 1.0, 1.0],
         },
         camera,
-        normals: Vec::new(),
+        ..Scene::default()
     }
 }
 
@@ -82,6 +84,7 @@ fn camera(size: u32, aperture_mm: f32, samples: u32, model: LensModel) -> Camera
         lens_samples: samples,
         lens_model: model,
         eye_mode: false,
+        from_gltf: false,
         keyframes: vec![],
     }
 }

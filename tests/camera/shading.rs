@@ -14,14 +14,17 @@ fn lit_scene(camera: CameraConfig) -> Scene {
             Material {
                 kd: Vec3::new(0.6, 0.5, 0.4),
                 ke: Vec3::ZERO,
+                ..Material::default()
             },
             Material {
                 kd: Vec3::new(0.2, 0.7, 0.3),
                 ke: Vec3::ZERO,
+                ..Material::default()
             },
             Material {
                 kd: Vec3::ZERO,
                 ke: Vec3::new(500.0, 400.0, 300.0),
+                ..Material::default()
             },
         ],
         lights: vec![
@@ -47,7 +50,7 @@ fn lit_scene(camera: CameraConfig) -> Scene {
             colour: [0.8, 0.9, 1.0],
         },
         camera,
-        normals: Vec::new(),
+        ..Scene::default()
     }
 }
 
@@ -132,10 +135,12 @@ fn lights_on_a_lambertian_floor_give_rho_e_over_pi_with_cone_and_shadow() {
                 Material {
                     kd: Vec3::splat(rho),
                     ke: Vec3::ZERO,
+                    ..Material::default()
                 },
                 Material {
                     kd: Vec3::ZERO,
                     ke: Vec3::splat(7.0),
+                    ..Material::default()
                 },
             ],
             lights: vec![Light {
@@ -151,7 +156,7 @@ fn lights_on_a_lambertian_floor_give_rho_e_over_pi_with_cone_and_shadow() {
                 colour: [1.0, 1.0, 1.0],
             },
             camera: config,
-            normals: Vec::new(),
+            ..Scene::default()
         };
         let (image, view) = render(scene);
         let light = Vec3::new(0.0, 2.0, 0.0);

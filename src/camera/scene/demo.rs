@@ -22,6 +22,7 @@ impl Builder {
         self.materials.push(Material {
             kd: Vec3::from(kd),
             ke: Vec3::from(ke),
+            ..Material::default()
         });
         self.materials.len() as u32 - 1
     }
@@ -207,7 +208,6 @@ pub fn demo() -> Scene {
             radiance_cd_m2: 0.005,
             colour: [0.5, 0.6, 1.0],
         },
-        normals: Vec::new(),
         camera: CameraConfig {
             eye: [0.6, 1.6, 2.0],
             look_at: [-0.3, 1.9, -40.0],
@@ -215,5 +215,6 @@ pub fn demo() -> Scene {
             eye_mode: true,
             ..CameraConfig::default()
         },
+        ..Scene::default()
     }
 }

@@ -1,9 +1,11 @@
-//! Reading a scene: `demo` or a TOML scene file, checked key by key before its OBJ meshes are loaded.
+//! Reading a scene: `demo` or a TOML scene file, checked key by key before its meshes (OBJ or glTF) are
+//! loaded.
 
 use std::path::Path;
 
 use glam::Vec3;
 
+use crate::camera::scene::gltf::load_gltf;
 use crate::camera::scene::obj::{bad, load_obj};
 use crate::camera::scene::types::{CameraConfig, FileReader, Scene, SceneFile};
 use crate::error::Error;
@@ -40,10 +42,36 @@ impl Scene {
             lights: file.light,
             sky: file.sky,
             camera: file.camera,
-            normals: Vec::new(),
+            ..Scene::default()
         };
+        let mut camera = None;
         for entry in &file.mesh {
-            load_obj(&mut scene, &dir.join(&entry.path), entry, read)?;
+            let mesh = dir.join(&entry.path);
+            let extension = mesh
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
+            if matches!(extension.as_deref(), Some("gltf" | "glb")) {
+                let found = load_gltf(&mut scene, &mesh, entry, read)?;
+                camera = camera.or(found);
+            } else {
+                load_obj(&mut scene, &mesh, entry, read)?;
+            }
+        }
+        if scene.camera.from_gltf {
+            let c = camera.ok_or_else(|| {
+                bad(
+                    path,
+                    0,
+                    "camera.from_gltf = true: no glTF mesh has a perspective camera".into(),
+                )
+            })?;
+            scene.camera.eye = c.eye.to_array();
+            scene.camera.look_at = c.look_at.to_array();
+            scene.camera.up = c.up.to_array();
+            scene.camera.vfov_deg = c.vfov_deg;
+            validate_camera(&scene.camera, path)
+                .map_err(|e| Error::Usage(format!("{e} (from the glTF camera)")))?;
         }
         Ok(scene)
     }

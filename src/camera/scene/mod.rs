@@ -7,8 +7,12 @@
 //! for text formats, the line.
 
 pub mod demo;
+pub mod gltf;
+pub mod lenient;
 pub mod load;
+pub mod mtl_maps;
 pub mod obj;
+pub mod texture;
 pub mod types;
 
 pub use types::*;

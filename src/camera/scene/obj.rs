@@ -6,14 +6,25 @@
 //! - a number with trailing characters is read up to them, as assimp's `fast_atoreal_move` does
 //!   ("3.1+e2" is 3.1);
 //! - an MTL colour of one number is grey, `Kd r` = `Kd r r r`, as the MTL format allows;
-//! - a missing MTL file, or a `usemtl` name it lacks, gives those faces a default grey (albedo 0.5).
+//! - a missing MTL file, or a `usemtl` name it lacks, gives those faces a default grey (albedo 0.5);
+//! - a missing or unreadable texture is left out, with a warning.
+//!
+//! Textures: `map_Kd` multiplies `Kd` (the MTL definition; `Kd` 1 where the material gives none) and
+//! `map_Ke` multiplies `Ke` (1 cd/m² where it gives none, times the mesh's `emission_scale`), through the
+//! OBJ's `vt` coordinates (flipped to image coordinates, v down). Their options `-o` and `-s` (offset and
+//! scale of the coordinates) and `-clamp on` are honoured; the others are skipped. Paths are relative to
+//! the MTL file, with `\` read as `/`. Vertex normals (`vn`) give smooth shading; smoothing groups
+//! (`s`) without normals stay flat.
 
 use std::path::{Path, PathBuf};
 
-use glam::{Mat3, Vec3};
+use glam::{Mat3, Vec2, Vec3};
 
 use crate::camera::geometry::Triangle;
-use crate::camera::scene::types::{FileReader, Material, MeshEntry, Scene};
+use crate::camera::scene::lenient::{lenient_numbers, text_of};
+use crate::camera::scene::mtl_maps::MaterialMaps;
+use crate::camera::scene::texture::Texture;
+use crate::camera::scene::types::{Corners, FileReader, Material, MeshEntry, Scene};
 use crate::error::Error;
 
 /// A scene error naming the file and, when known (`line` > 0), the line.
@@ -24,84 +35,6 @@ pub(super) fn bad(file: &Path, line: usize, message: String) -> Error {
     } else {
         Error::Usage(format!("{}: {message}", file.display()))
     }
-}
-
-/// The file's text: UTF-8, or else Latin-1 with a warning naming the first line that is not UTF-8.
-fn text_of(path: &Path, bytes: Vec<u8>, warnings: &mut Vec<String>) -> String {
-    match String::from_utf8(bytes) {
-        Ok(text) => text,
-        Err(e) => {
-            let bytes = e.into_bytes();
-            let line = bytes
-                .split(|&b| b == b'\n')
-                .position(|l| std::str::from_utf8(l).is_err())
-                .map_or(0, |i| i + 1);
-            warnings.push(format!(
-                "{}:{line}: not UTF-8; read as Latin-1 (ISO 8859-1)",
-                path.display()
-            ));
-            bytes.iter().map(|&b| char::from(b)).collect()
-        }
-    }
-}
-
-/// The longest prefix of `token` that is a number (as assimp reads one), if it is not all of it.
-fn number_prefix(token: &str) -> Option<&str> {
-    if token.parse::<f32>().is_ok() {
-        return None;
-    }
-    (1..token.len())
-        .rev()
-        .filter(|&n| token.is_char_boundary(n))
-        .map(|n| &token[..n])
-        .find(|p| p.parse::<f32>().is_ok() && !p.ends_with(['e', 'E', '+', '-']))
-}
-
-/// Rewrites numbers with trailing characters on the `v`, `vt`, `vn` lines of an OBJ or the colour lines
-/// of an MTL (`keys`) to the number they start with, and (with `grey`) one-number colours to three;
-/// a warning per line changed.
-fn lenient_numbers(
-    path: &Path,
-    text: &str,
-    keys: &[&str],
-    grey: bool,
-    warnings: &mut Vec<String>,
-) -> String {
-    let mut out = String::with_capacity(text.len());
-    for (i, line) in text.lines().enumerate() {
-        let mut parts = line.split_whitespace();
-        let key = parts.next();
-        let Some(key) = key.filter(|k| keys.contains(k)) else {
-            out.push_str(line);
-            out.push('\n');
-            continue;
-        };
-        let mut tokens: Vec<String> = Vec::new();
-        for token in parts {
-            match number_prefix(token) {
-                Some(p) if !p.is_empty() => {
-                    warnings.push(format!(
-                        "{}:{}: number {token:?} read as {p} (as assimp reads it)",
-                        path.display(),
-                        i + 1
-                    ));
-                    tokens.push(p.to_string());
-                }
-                _ => tokens.push(token.to_string()),
-            }
-        }
-        if grey && tokens.len() == 1 && tokens[0].parse::<f32>().is_ok() {
-            let v = tokens[0].clone();
-            tokens = vec![v.clone(), v.clone(), v];
-        }
-        out.push_str(key);
-        for t in tokens {
-            out.push(' ');
-            out.push_str(&t);
-        }
-        out.push('\n');
-    }
-    out
 }
 
 /// Checks an OBJ's vertex and face lines before loading, so errors can name the line.
@@ -198,13 +131,14 @@ pub(super) fn load_obj(
     read: &FileReader,
 ) -> Result<(), Error> {
     let mut warnings = Vec::new();
-    let (models, materials) = parse_obj(path, read, &mut warnings)?;
+    let (models, materials, mtls) = parse_obj(path, read, &mut warnings)?;
+    let base = scene.materials.len() as u32;
+    let count = materials.len();
+    let maps = MaterialMaps::read(&mtls, read, &mut warnings);
+    let fallback = append_materials(scene, &materials, &maps, entry, path)?;
     for w in &warnings {
         eprintln!("eyeglare: warning: {w}");
     }
-    let base = scene.materials.len() as u32;
-    let count = materials.len();
-    let fallback = append_materials(scene, &materials, entry, path)?;
     let rotation = Mat3::from_rotation_y(entry.rotate_y_deg.to_radians());
     let transform = |p: Vec3| rotation * (p * entry.scale) + Vec3::from(entry.translate);
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
@@ -236,23 +170,43 @@ pub(super) fn load_obj(
             let n = (rotation * Vec3::new(n[0], n[1], n[2])).normalize_or_zero();
             (n != Vec3::ZERO && n.is_finite()).then_some(n)
         };
+        // Texture coordinates (vt), flipped to image coordinates (v down); a corner without finite ones
+        // leaves the triangle untextured.
+        let coordinate = |k: u32| {
+            let k = k as usize * 2;
+            let t = mesh.texcoords.get(k..k + 2)?;
+            let t = Vec2::new(t[0], 1.0 - t[1]);
+            t.is_finite().then_some(t)
+        };
         let smooth = !mesh.normal_indices.is_empty();
+        let textured = !mesh.texcoord_indices.is_empty();
         for (f, face) in mesh.indices.chunks_exact(3).enumerate() {
             let normals = smooth
                 .then(|| mesh.normal_indices.get(3 * f..3 * f + 3))
                 .flatten()
                 .and_then(|c| Some([normal(c[0])?, normal(c[1])?, normal(c[2])?]));
+            let uvs = textured
+                .then(|| mesh.texcoord_indices.get(3 * f..3 * f + 3))
+                .flatten()
+                .and_then(|c| Some([coordinate(c[0])?, coordinate(c[1])?, coordinate(c[2])?]));
             scene.push_triangle(
                 Triangle {
                     v: [vertex(face[0]), vertex(face[1]), vertex(face[2])],
                     material,
                 },
-                normals,
+                Corners { normals, uvs },
             );
         }
     }
     Ok(())
 }
+
+/// An OBJ's models, its materials and the MTL files they came from (path and text).
+type ParsedObj = (
+    Vec<tobj::Model>,
+    Vec<tobj::Material>,
+    Vec<(PathBuf, String)>,
+);
 
 /// Reads and parses an OBJ and its MTL through tobj, checking both line by line first; leniencies go
 /// to `warnings`.
@@ -260,7 +214,7 @@ fn parse_obj(
     path: &Path,
     read: &FileReader,
     warnings: &mut Vec<String>,
-) -> Result<(Vec<tobj::Model>, Vec<tobj::Material>), Error> {
+) -> Result<ParsedObj, Error> {
     let bytes = read(path).map_err(|e| Error::Read {
         path: path.to_path_buf(),
         source: e,
@@ -277,6 +231,7 @@ fn parse_obj(
     // An MTL error found before tobj parses it (tobj 4.0.5 panics on a colour with under 3 numbers).
     let mtl_error = std::cell::RefCell::new(None);
     let mtl_warnings = std::cell::RefCell::new(Vec::new());
+    let mtl_texts = std::cell::RefCell::new(Vec::new());
     let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
         let mtl_path = dir.join(mtl);
         let bytes = read(&mtl_path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
@@ -293,7 +248,9 @@ fn parse_obj(
             *mtl_error.borrow_mut() = Some(e);
             return Err(tobj::LoadError::MaterialParseError);
         }
-        tobj::load_mtl_buf(&mut mtl_text.as_bytes())
+        let loaded = tobj::load_mtl_buf(&mut mtl_text.as_bytes());
+        mtl_texts.borrow_mut().push((mtl_path, mtl_text));
+        loaded
     });
     warnings.extend(mtl_warnings.into_inner());
     if let Some(e) = mtl_error.into_inner() {
@@ -329,7 +286,7 @@ fn parse_obj(
             ));
         }
     }
-    Ok((models, materials))
+    Ok((models, materials, mtl_texts.into_inner()))
 }
 
 /// Appends an MTL's materials (Kd albedo clamped to 0..=1, Ke emission × the mesh's scale) and one default
@@ -337,12 +294,27 @@ fn parse_obj(
 fn append_materials(
     scene: &mut Scene,
     materials: &[tobj::Material],
+    maps: &MaterialMaps,
     entry: &MeshEntry,
     path: &Path,
 ) -> Result<u32, Error> {
     for m in materials {
-        let kd = m.diffuse.map_or(Vec3::splat(0.5), Vec3::from);
-        let ke = m.emissive.map_or(Vec3::ZERO, Vec3::from);
+        let (kd_map, ke_map) = maps.of(&m.name);
+        let mut add = |t: Option<&Texture>| {
+            t.map(|t| {
+                scene.textures.push(t.clone());
+                scene.textures.len() as u32 - 1
+            })
+        };
+        let (kd_map, ke_map) = (add(kd_map), add(ke_map));
+        // A texture multiplies its colour, which is 1 where the material gives none.
+        let untextured = |map: Option<u32>, none: f32| if map.is_some() { 1.0 } else { none };
+        let kd = m
+            .diffuse
+            .map_or(Vec3::splat(untextured(kd_map, 0.5)), Vec3::from);
+        let ke = m
+            .emissive
+            .map_or(Vec3::splat(untextured(ke_map, 0.0)), Vec3::from);
         let emitted = ke * entry.emission_scale;
         if !(ke.is_finite()
             && ke.min_element() >= 0.0
@@ -364,13 +336,15 @@ fn append_materials(
         scene.materials.push(Material {
             kd: kd.clamp(Vec3::ZERO, Vec3::ONE),
             ke: ke * entry.emission_scale,
+            kd_map,
+            ke_map,
         });
     }
     // A default grey for faces without a material.
     let fallback = scene.materials.len() as u32;
     scene.materials.push(Material {
         kd: Vec3::splat(0.5),
-        ke: Vec3::ZERO,
+        ..Material::default()
     });
     Ok(fallback)
 }

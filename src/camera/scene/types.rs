@@ -3,10 +3,11 @@
 
 use std::path::Path;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::camera::geometry::Triangle;
+use crate::camera::scene::texture::Texture;
 
 /// Which depth-of-field model the camera uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -61,6 +62,8 @@ pub struct CameraConfig {
     /// The camera is the simulated eye: aperture = pupil diameter, d = pupil-retina distance, and the
     /// frame's log-average luminance drives the pupil.
     pub eye_mode: bool,
+    /// Take eye, view point, up and vfov from the first perspective camera of the scene's glTF meshes.
+    pub from_gltf: bool,
     /// Optional keyframes (linear interpolation of eye and view point; clamped outside).
     pub keyframes: Vec<Keyframe>,
 }
@@ -80,6 +83,7 @@ impl Default for CameraConfig {
             lens_samples: 1,
             lens_model: LensModel::ThinLens,
             eye_mode: false,
+            from_gltf: false,
             keyframes: Vec::new(),
         }
     }
@@ -89,7 +93,7 @@ impl Default for CameraConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshEntry {
-    /// OBJ path, relative to the scene file.
+    /// OBJ, glTF (`.gltf`) or binary glTF (`.glb`) path, relative to the scene file.
     pub path: String,
     /// Uniform scale.
     #[serde(default = "one")]
@@ -184,16 +188,29 @@ pub struct SceneFile {
 }
 
 /// A surface material.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Material {
-    /// Diffuse albedo (linear RGB, 0..=1).
+    /// Diffuse albedo (linear RGB, 0..=1), multiplied by `kd_map` where there is one.
     pub kd: Vec3,
-    /// Emitted radiance, cd/m² per channel.
+    /// Emitted radiance, cd/m² per channel, multiplied by `ke_map` where there is one.
     pub ke: Vec3,
+    /// The albedo texture (an index into [`Scene::textures`]): MTL `map_Kd`, glTF baseColorTexture.
+    pub kd_map: Option<u32>,
+    /// The emission texture: MTL `map_Ke`, glTF emissiveTexture.
+    pub ke_map: Option<u32>,
+}
+
+/// What a triangle's corners carry besides their positions.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Corners {
+    /// Vertex normals for smooth shading (OBJ `vn`, glTF NORMAL), or None for flat.
+    pub normals: Option<[Vec3; 3]>,
+    /// Texture coordinates, in image coordinates (v down, see [`crate::camera::scene::texture`]).
+    pub uvs: Option<[Vec2; 3]>,
 }
 
 /// A loaded scene: triangles, materials, lights, sky and camera.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Scene {
     /// All triangles.
     pub triangles: Vec<Triangle>,
@@ -208,18 +225,47 @@ pub struct Scene {
     /// Per triangle, the vertex normals its mesh gives (OBJ `vn`) for smooth shading, or None for flat;
     /// empty when no triangle has them, else as long as `triangles`.
     pub normals: Vec<Option<[Vec3; 3]>>,
+    /// Per triangle, its texture coordinates, or None; empty when no triangle has them.
+    pub uvs: Vec<Option<[Vec2; 3]>>,
+    /// The textures the materials name.
+    pub textures: Vec<Texture>,
 }
 
 impl Scene {
-    /// Adds `tri` with its vertex normals, keeping `normals` empty or as long as `triangles`.
-    pub fn push_triangle(&mut self, tri: Triangle, normals: Option<[Vec3; 3]>) {
+    /// Adds `tri` with what its corners carry, keeping `normals` and `uvs` each empty or as long as
+    /// `triangles`.
+    pub fn push_triangle(&mut self, tri: Triangle, corners: Corners) {
         let earlier = self.triangles.len();
         self.triangles.push(tri);
-        if normals.is_some() || !self.normals.is_empty() {
-            // The first triangle with normals gives every earlier one a None.
+        // The first triangle with normals (or coordinates) gives every earlier one a None.
+        if corners.normals.is_some() || !self.normals.is_empty() {
             self.normals.resize(earlier, None);
-            self.normals.push(normals);
+            self.normals.push(corners.normals);
         }
+        if corners.uvs.is_some() || !self.uvs.is_empty() {
+            self.uvs.resize(earlier, None);
+            self.uvs.push(corners.uvs);
+        }
+    }
+
+    /// The albedo and emission of triangle `original` (its index in `triangles`) at barycentrics `(u, v)`:
+    /// the material's colours times its textures at the interpolated coordinates.
+    pub fn surface_colours(
+        &self,
+        original: usize,
+        material: u32,
+        (u, v): (f32, f32),
+    ) -> (Vec3, Vec3) {
+        let m = &self.materials[material as usize];
+        if m.kd_map.is_none() && m.ke_map.is_none() {
+            return (m.kd, m.ke);
+        }
+        let Some([t0, t1, t2]) = self.uvs.get(original).copied().flatten() else {
+            return (m.kd, m.ke);
+        };
+        let uv = t0 * (1.0 - u - v) + t1 * u + t2 * v;
+        let map = |t: Option<u32>| t.map_or(Vec3::ONE, |t| self.textures[t as usize].sample(uv));
+        (m.kd * map(m.kd_map), m.ke * map(m.ke_map))
     }
 }
 
