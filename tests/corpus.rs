@@ -655,6 +655,23 @@ fn scene_values_that_would_overflow_a_frame_are_refused_before_any_output() {
         "newmtl hot\nKd 0.5 0.5 0.5\nKe 1e38 1e38 1e38\n",
     )
     .unwrap();
+    // A glTF that requires Draco, and one whose emission is out of range (exit 2 through `render`).
+    std::fs::write(
+        dir.join("draco.gltf"),
+        r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#,
+    )
+    .unwrap();
+    let hot = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/scenes/gltf_box/box.gltf"),
+    )
+    .unwrap()
+    .replace("\"emissiveStrength\": 40.0", "\"emissiveStrength\": 1e30");
+    std::fs::write(dir.join("hot.gltf"), hot).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/scenes/gltf_box/box.bin"),
+        dir.join("box.bin"),
+    )
+    .unwrap();
     let camera = "[camera]\neye = [0, 0, 0]\nlook_at = [0, 0, -1]\nwidth = 32\nheight = 16\n";
     let mesh = "[[mesh]]\npath = \"quad.obj\"\n";
     let light = |i: &str| {
@@ -675,6 +692,16 @@ fn scene_values_that_would_overflow_a_frame_are_refused_before_any_output() {
             "sky.toml",
             format!("{camera}[sky]\nradiance_cd_m2 = 1e25\n"),
             &["sky.radiance_cd_m2 = 1e25", "1e20"][..],
+        ),
+        (
+            "draco.toml",
+            format!("{camera}[[mesh]]\npath = \"draco.gltf\"\n"),
+            &["draco.gltf", "KHR_draco_mesh_compression"][..],
+        ),
+        (
+            "hot.toml",
+            format!("{camera}[[mesh]]\npath = \"hot.gltf\"\n"),
+            &["hot.gltf", "material 0", "1e20"][..],
         ),
     ] {
         let scene = dir.join(name);

@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 runs="${1:-1000000}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(config spectrum scene aperture input_image)
+[ ${#targets[@]} -gt 0 ] || targets=(config spectrum scene aperture input_image gltf)
 for t in "${targets[@]}"; do
     mkdir -p "tests/fuzz/corpus/$t"
     cp -n tests/fuzz/seeds/"$t"/* "tests/fuzz/corpus/$t/" 2>/dev/null || true

@@ -18,6 +18,11 @@ use crate::camera::scene::gltf::data::image_bytes;
 use crate::camera::scene::texture::{self, Decoded, Texture, Wrap};
 use crate::camera::scene::types::{FileReader, MAX_RADIANCE_CD_M2, Material, MeshEntry, Scene};
 
+/// A number as messages print it (at most 6 significant digits).
+fn compact(x: f32) -> String {
+    crate::error::compact_number(&x.to_string())
+}
+
 /// A glTF file's materials as they are appended to a scene, made on first use.
 pub struct Materials<'a> {
     /// The file's directory (for image URIs).
@@ -73,9 +78,11 @@ impl<'a> Materials<'a> {
             && ke.max_element() <= MAX_RADIANCE_CD_M2)
         {
             return Err(format!(
-                "{what}: baseColorFactor, emissiveFactor × emissive strength {strength} × emission_scale \
-                 {}: allowed finite, emission 0..=1e20 cd/m²",
-                entry.emission_scale
+                "{what}: emissiveFactor × emissive strength {} × emission_scale {} = {} cd/m²: allowed \
+                 finite factors and an emission in 0..=1e20 cd/m²",
+                compact(strength),
+                compact(entry.emission_scale),
+                compact(ke.max_element())
             ));
         }
         let mut sets = [0, 0];

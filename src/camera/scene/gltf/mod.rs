@@ -66,8 +66,7 @@ pub fn load_gltf(
         source: e,
     })?;
     let fail = |m: String| bad(path, 0, m);
-    let file =
-        ::gltf::Gltf::from_slice(&bytes).map_err(|e| fail(format!("not valid glTF 2.0: {e}")))?;
+    let file = parse(&bytes).map_err(|e| fail(format!("not valid glTF 2.0: {e}")))?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let buffers = buffers(&file.document, file.blob.as_deref(), dir, read).map_err(fail)?;
     let mut warnings = Vec::new();
@@ -104,6 +103,51 @@ pub fn load_gltf(
     }
     result.map_err(fail)?;
     Ok(camera)
+}
+
+/// Parses and validates a glTF or GLB file. The POSITION accessor indices, images' sources and cameras'
+/// projections are checked first: gltf 1.4.1's validation indexes the first unchecked and its readers
+/// unwrap the others (found by the fuzz target).
+fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
+    let file = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+    let json = file.document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = ::gltf::json::validation::Checked::Valid(::gltf::Semantic::Positions);
+            if let Some(a) = primitive.attributes.get(&position)
+                && a.value() >= json.accessors.len()
+            {
+                return Err(format!(
+                    "meshes[{m}].primitives[{p}].attributes.POSITION = {}: allowed 0..{} (accessors)",
+                    a.value(),
+                    json.accessors.len()
+                ));
+            }
+        }
+    }
+    // What the crate's accessors unwrap and its validation lets through.
+    for (i, image) in json.images.iter().enumerate() {
+        if image.uri.is_none() && (image.buffer_view.is_none() || image.mime_type.is_none()) {
+            return Err(format!("images[{i}]: allowed a uri, or a bufferView with a mimeType"));
+        }
+    }
+    for (i, camera) in json.cameras.iter().enumerate() {
+        use ::gltf::json::camera::Type;
+        use ::gltf::json::validation::Checked;
+        let given = match camera.type_ {
+            Checked::Valid(Type::Perspective) => camera.perspective.is_some(),
+            Checked::Valid(Type::Orthographic) => camera.orthographic.is_some(),
+            Checked::Invalid => true, // reported by the validation below
+        };
+        if !given {
+            return Err(format!("cameras[{i}]: its type's projection is missing"));
+        }
+    }
+    let document = ::gltf::Document::from_json(json).map_err(|e| e.to_string())?;
+    Ok(::gltf::Gltf {
+        document,
+        blob: file.blob,
+    })
 }
 
 /// The state of one file's node walk.
