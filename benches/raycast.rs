@@ -72,6 +72,7 @@ fn camera(samples: u32) -> CameraView {
         lens_samples: samples,
         lens_model: LensModel::ThinLens,
         eye_mode: false,
+        from_gltf: false,
         keyframes: vec![],
     };
     CameraView::at(&config, 0.0, None, None)

@@ -90,7 +90,11 @@ fn gltf_crashes_are_errors() {
         } else {
             (rest, None)
         };
-        let name = if mesh.starts_with(b"glTF") { "m.glb" } else { "m.gltf" };
+        let name = if mesh.starts_with(b"glTF") {
+            "m.glb"
+        } else {
+            "m.gltf"
+        };
         let scene = format!(
             "[camera]\nfrom_gltf = {}\nwidth = 4\nheight = 4\n[[mesh]]\npath = \"{name}\"\n",
             layout & 2 == 2
@@ -100,11 +104,17 @@ fn gltf_crashes_are_errors() {
             match p.to_str() {
                 Some("scene.toml") => Ok(scene.clone().into_bytes()),
                 Some(n) if n == name => Ok(mesh.clone()),
-                _ => other.clone().ok_or_else(|| std::io::ErrorKind::NotFound.into()),
+                _ => other
+                    .clone()
+                    .ok_or_else(|| std::io::ErrorKind::NotFound.into()),
             }
         };
         let result = eyeglare::camera::scene::Scene::load_from(Path::new("scene.toml"), &read);
-        assert!(result.is_err(), "{}: the malformed glTF must be refused", input.display());
+        assert!(
+            result.is_err(),
+            "{}: the malformed glTF must be refused",
+            input.display()
+        );
         one_line(result, &input);
     }
 }

@@ -338,3 +338,29 @@ fn retinal_brightness_follows_the_lids_and_a_blink_fades() {
     );
     assert!(closed >= 1, "no frame was (nearly) closed: {gains:?}");
 }
+
+#[test]
+fn the_wide_image_map_equals_the_point_by_point_image() {
+    // The map `eyeglare psf` uses for psf_wide_NNNN.exr against the image evaluated point by point, on
+    // the default eye's frame 1 (257² pixels over ±60°, as exported).
+    use eyeglare::psf::wide_maps::{WideImageMap, wide_image};
+    let sim = optics_sim(&Config::default(), false);
+    let wide = sim.world.resource::<WidePsf>();
+    let model = wide
+        .model
+        .as_ref()
+        .expect("the default eye has a wide part");
+    let (side, dpp) = (257, 60.0 / 128.0);
+    let oracle = wide_image(&wide.frame, &model.axis, side, dpp);
+    let fast = WideImageMap::new(&model.axis, side, dpp).apply(&wide.frame);
+    let mut worst = 0.0f64;
+    for c in 0..3 {
+        let total: f64 = oracle[c].iter().map(|&v| f64::from(v)).sum();
+        assert!(total > 0.01, "channel {c} holds the wide light ({total})");
+        for (a, b) in oracle[c].iter().zip(&fast[c]) {
+            let scale = f64::from(a.abs().max(1e-30));
+            worst = worst.max(f64::from((a - b).abs()) / scale);
+        }
+    }
+    assert!(worst < 1e-5, "largest relative difference {worst:e}");
+}

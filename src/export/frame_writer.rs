@@ -1,10 +1,13 @@
 //! One frame of a glare series to its files: the image as EXR (cd/m²) and tone-mapped PNG, the PSF it
 //! was convolved with, and the glare alone.
 
+use std::sync::{Arc, Mutex};
+
 use crate::config::Config;
 use crate::error::Error;
 use crate::export::contact::thumbnail;
 use crate::export::files::FramePaths;
+use crate::export::frames::WriteJob;
 use crate::export::psf_series::psf_header;
 use crate::eye::resources::FrameState;
 use crate::glare::appearance::Referred;
@@ -16,6 +19,9 @@ use crate::io::png::png_rgb8;
 use crate::psf::Psf;
 use crate::schedule::Simulation;
 use crate::util::image::HdrImage;
+
+/// Contact-sheet thumbnails with their frame numbers, shared with the writer thread.
+pub(crate) type Thumbnails = Arc<Mutex<Vec<(u64, Vec<u8>)>>>;
 
 /// Writes one frame's files: the image (EXR and tone-mapped PNG), its PSF and the glare alone; keeps a
 /// thumbnail for the contact sheet.
@@ -29,71 +35,65 @@ pub(crate) struct FrameWriter<'a> {
     pub(crate) referred: Referred,
     /// Keep every sixth frame's thumbnail for the contact sheet.
     pub(crate) contact_sheet: bool,
-    /// The thumbnails kept, with their frame numbers.
-    pub(crate) thumbnails: Vec<(u64, Vec<u8>)>,
+    /// The thumbnails kept, with their frame numbers, in frame order (the writer thread adds them).
+    pub(crate) thumbnails: Thumbnails,
 }
 
-impl FrameWriter<'_> {
-    /// Writes frame `frame`'s files to `paths`.
+impl<'a> FrameWriter<'a> {
+    /// Copies what frame `frame`'s files need out of `sim` and returns the job that encodes and writes
+    /// them to `paths`.
     pub(crate) fn write(
-        &mut self,
+        &self,
         sim: &Simulation,
         paths: &FramePaths,
         frame: u64,
         state: &FrameState,
-    ) -> Result<(), Error> {
-        let frame_image: &HdrImage = match sim.world.get_resource::<Composite>() {
-            Some(c) => &c.output,
-            None => &sim.world.resource::<SourceFrame>().image,
+    ) -> Result<WriteJob<'a>, Error> {
+        let image: HdrImage = match sim.world.get_resource::<Composite>() {
+            Some(c) => c.output.clone(),
+            None => sim.world.resource::<SourceFrame>().image.clone(),
         };
-        write_atomic(
-            &paths.exr,
-            &hdr_exr_bytes(
-                frame_image,
-                frame,
-                state.time_s,
-                Some(self.angles),
-                &paths.exr,
-            )?,
-        )?;
-        let ldr = tone_map(
-            frame_image,
-            &self.config.tonemap,
-            (state.adaptation_cd_m2, self.referred),
-            Some(self.angles.1),
-        );
-        if self.contact_sheet && frame.is_multiple_of(6) {
-            self.thumbnails.push((
-                frame,
-                thumbnail(&ldr, frame_image.width, frame_image.height, 4),
-            ));
-        }
-        write_atomic(
-            &paths.png,
-            &png_rgb8(
-                frame_image.width as u32,
-                frame_image.height as u32,
-                ldr,
-                &paths.png,
-            )?,
-        )?;
-        if let Some(path) = &paths.psf {
+        let psf = paths.psf.as_ref().map(|_| {
             let psf = sim.world.resource::<Psf>();
-            let [r, g, b] = &psf.rgb;
             let header = psf_header(psf, state, frame, self.config.run.seed);
-            write_atomic(
-                path,
-                &psf_exr_bytes(psf.n, &[("R", r), ("G", g), ("B", b)], &header, path)?,
-            )?;
-        }
-        if let Some(path) = &paths.glare_only {
-            let only = glare_only(sim);
-            write_atomic(
-                path,
-                &hdr_exr_bytes(&only, frame, state.time_s, Some(self.angles), path)?,
-            )?;
-        }
-        Ok(())
+            (psf.n, psf.rgb.clone(), header)
+        });
+        let only = paths.glare_only.as_ref().map(|_| glare_only(sim));
+        let (config, angles, referred) = (self.config, self.angles, self.referred);
+        let thumbnails = self.contact_sheet.then(|| self.thumbnails.clone());
+        let (paths, state) = (paths.clone(), state.clone());
+        Ok(Box::new(move || {
+            let exr = hdr_exr_bytes(&image, frame, state.time_s, Some(angles), &paths.exr)?;
+            write_atomic(&paths.exr, &exr)?;
+            let ldr = tone_map(
+                &image,
+                &config.tonemap,
+                (state.adaptation_cd_m2, referred),
+                Some(angles.1),
+            );
+            if let Some(thumbnails) = thumbnails
+                && frame.is_multiple_of(6)
+            {
+                let t = thumbnail(&ldr, image.width, image.height, 4);
+                thumbnails
+                    .lock()
+                    .unwrap_or_else(|poisoned| poisoned.into_inner())
+                    .push((frame, t));
+            }
+            let (w, h) = (image.width as u32, image.height as u32);
+            write_atomic(&paths.png, &png_rgb8(w, h, ldr, &paths.png)?)?;
+            if let (Some(path), Some((n, [r, g, b], header))) = (&paths.psf, &psf) {
+                let planes = [("R", r.as_slice()), ("G", g), ("B", b)];
+                write_atomic(path, &psf_exr_bytes(*n, &planes, header, path)?)?;
+            }
+            if let (Some(path), Some(only)) = (&paths.glare_only, &only) {
+                write_atomic(
+                    path,
+                    &hdr_exr_bytes(only, frame, state.time_s, Some(angles), path)?,
+                )?;
+            }
+            Ok(())
+        }))
     }
 }
 

@@ -123,38 +123,75 @@ fn progress(frames: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
     bar
 }
 
+/// A frame's files, encoded and written on the writer thread: a closure over the frame's data, copied
+/// out of the simulation so that the next frame can be computed meanwhile.
+pub type WriteJob<'a> = Box<dyn FnOnce() -> Result<(), Error> + Send + 'a>;
+
+/// How many frames' jobs may wait for the writer: with one being written and one being computed, at most
+/// `WRITE_QUEUE + 2` frames' copies are alive (counted by [`crate::export::memory`]).
+pub const WRITE_QUEUE: usize = 1;
+
 /// Runs frames 0..end of `sim`, writing the frames in range (when resuming, only those whose
 /// [`FrameFiles`] are not all present), and streams the states of the frames in range into `state.csv` in
 /// the files' folder (see [`StateLog`]).
-pub(crate) fn run_frames(
+///
+/// Frame k + 1 is computed while frame k's files are encoded and written: `write` copies what a frame's
+/// files need and returns the [`WriteJob`] that writes them, which a writer thread runs in frame order
+/// from a bounded queue. The files are the same bytes as when written in turn; each is still written
+/// atomically; the first error on either side stops the run and is returned.
+pub(crate) fn run_frames<'a>(
     sim: &mut Simulation,
     frames: u64,
     options: &RunOptions,
     what: &str,
     files: &FrameFiles,
     mut prepare: impl FnMut(&mut Simulation, u64) -> Result<(), Error>,
-    mut write: impl FnMut(&mut Simulation, &FramePaths, u64, &FrameState) -> Result<(), Error>,
+    mut write: impl FnMut(&mut Simulation, &FramePaths, u64, &FrameState) -> Result<WriteJob<'a>, Error>,
 ) -> Result<StateLog, Error> {
     let (start, end) = frame_range(frames, options);
     let bar = progress(end.saturating_sub(start), options.quiet, what);
     let mut log = StateLog::create(&files.out().join("state.csv"), start, end)?;
-    for frame in 0..end {
-        let keep = frame < start || (options.resume && files.of(frame).complete());
-        prepare(sim, frame)?;
-        if keep {
-            let state = sim.skip();
-            if frame >= start {
-                log.push(state)?;
+    std::thread::scope(|scope| {
+        let (queue, jobs) = std::sync::mpsc::sync_channel::<WriteJob<'a>>(WRITE_QUEUE);
+        let writer = scope.spawn(move || jobs.into_iter().try_for_each(|job| job()));
+        let mut computed = Ok(());
+        for frame in 0..end {
+            let keep = frame < start || (options.resume && files.of(frame).complete());
+            if let Err(e) = prepare(sim, frame) {
+                computed = Err(e);
+                break;
             }
-        } else {
-            let state = sim.step().clone();
-            write(sim, &files.of(frame), frame, &state)?;
-            log.push(&state)?;
+            if keep {
+                let state = sim.skip();
+                if frame >= start {
+                    computed = log.push(state);
+                }
+            } else {
+                let state = sim.step().clone();
+                match write(sim, &files.of(frame), frame, &state) {
+                    Ok(job) => {
+                        // A closed queue means the writer stopped on an error, returned below.
+                        if queue.send(job).is_err() {
+                            break;
+                        }
+                        computed = log.push(&state);
+                    }
+                    Err(e) => computed = Err(e),
+                }
+            }
+            if computed.is_err() {
+                break;
+            }
+            if frame >= start {
+                bar.inc(1);
+            }
         }
-        if frame >= start {
-            bar.inc(1);
-        }
-    }
+        drop(queue);
+        let written = writer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        written.and(computed)
+    })?;
     bar.finish_and_clear();
     Ok(log)
 }

@@ -328,12 +328,12 @@ pub fn glare_series(
         psf: !glare.no_glare,
         glare_only: run.config.glare.write_glare_only,
     };
-    let mut writer = FrameWriter {
+    let writer = FrameWriter {
         config: &run.config,
         angles: (run.vfov_deg, degrees_per_pixel(run.vfov_deg, run.height)),
         referred: run.referred,
         contact_sheet: glare.contact_sheet,
-        thumbnails: Vec::new(),
+        thumbnails: Default::default(),
     };
     let (inputs, decode, size) = (&run.inputs, &run.decode, (run.width, run.height));
     let adaptation = &run.config;
@@ -356,10 +356,16 @@ pub fn glare_series(
     if let Some(gif) = write_preview(&files, frame_range(frames, options), run.config.run.fps)? {
         paths.push(gif);
     }
-    if glare.contact_sheet && !writer.thumbnails.is_empty() {
+    let thumbnails = std::mem::take(
+        &mut *writer
+            .thumbnails
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner()),
+    );
+    if glare.contact_sheet && !thumbnails.is_empty() {
         let path = out.join("contact.png");
         let (tw, th) = ((run.width / 4).max(1), (run.height / 4).max(1));
-        let sheet = contact_sheet(&writer.thumbnails, tw, th, 4);
+        let sheet = contact_sheet(&thumbnails, tw, th, 4);
         write_atomic(
             &path,
             &png_rgb8(sheet.1 as u32, sheet.2 as u32, sheet.0, &path)?,

@@ -13,7 +13,10 @@
 //! - the frame with its margin (source, bright and convolved planes, the wide part's levels): 44 B per
 //!   pixel, and 12 B per output pixel;
 //! - the convolver (3 channels × 2 spectra of (W_pad/2 + 1) × H_pad complex): 48 B per padded half-pixel;
-//! - the rendered scene: about 200 B per triangle (triangles, BVH and prepared copies).
+//! - the rendered scene: about 200 B per triangle (triangles, BVH and prepared copies);
+//! - the frames on their way to the writer thread (`WRITE_QUEUE` waiting and one being written, see
+//!   [`crate::export::frames::run_frames`]), each with its PSF planes and encoded files (32 B per PSF
+//!   sample) and its image, glare-only image and encoded files (40 B per output pixel).
 
 use crate::config::{Chromatic, Config};
 use crate::error::Error;
@@ -33,9 +36,12 @@ pub fn estimate_bytes(
     } else if config.optics.lca {
         bytes += samples * 4;
     }
+    let in_flight = crate::export::frames::WRITE_QUEUE as u64 + 1;
+    bytes += in_flight * samples * 32;
     if let Some((w, h, m)) = frame {
         let (fw, fh) = ((w + 2 * m) as u64, (h + 2 * m) as u64);
         bytes += fw * fh * 44 + (w * h) as u64 * 12;
+        bytes += in_flight * (w * h) as u64 * 40;
         let (pw, ph) = (fw + 2 * m as u64 + 1, fh + 2 * m as u64 + 1);
         bytes += 3 * 2 * (pw / 2 + 1) * ph * 8;
     }

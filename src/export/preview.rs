@@ -7,13 +7,13 @@
 //! GIF delays are whole centiseconds: each frame shows for round(100/fps) cs (4 cs at 24 fps, so the
 //! preview plays at 25 fps), at least 2 cs (browsers slow shorter delays down). A sequence of more than
 //! [`PREVIEW_MAX_FRAMES`] frames, or faster than 50 fps, is shown every k-th frame with k times the
-//! delay, so the preview keeps the run's timing. Colours are quantised per frame by the image crate's
-//! GIF encoder (NeuQuant, deterministic: the same frames give the same bytes).
+//! delay, so the preview keeps the run's timing. Colours are quantised per frame by the gif crate's
+//! NeuQuant (deterministic: the same frames give the same bytes), frames in parallel.
 
 use std::path::{Path, PathBuf};
 
-use image::codecs::gif::{GifEncoder, Repeat};
-use image::{Delay, Frame, RgbaImage};
+use image::RgbaImage;
+use rayon::prelude::*;
 
 use crate::error::Error;
 use crate::export::contact::thumbnail;
@@ -26,6 +26,9 @@ pub const PREVIEW_MAX_WIDTH: usize = 640;
 /// The colour quantiser's speed (1 best and slowest … 30 fastest): 10 encodes a 480 × 270 frame in
 /// about 10 ms here.
 const PREVIEW_SPEED: i32 = 10;
+
+/// Frames quantised at a time (in parallel), bounding the memory of a long preview.
+const PREVIEW_CHUNK: usize = 16;
 
 /// The most frames a preview holds.
 pub const PREVIEW_MAX_FRAMES: u64 = 240;
@@ -62,16 +65,36 @@ pub fn write_preview(
     };
     let mut bytes = Vec::new();
     {
-        let mut encoder = GifEncoder::new_with_speed(&mut bytes, PREVIEW_SPEED);
-        encoder
-            .set_repeat(Repeat::Infinite)
-            .map_err(|e| fail(e.to_string()))?;
-        for png in &pngs {
-            let frame = preview_frame(png).map_err(&fail)?;
-            let delay = Delay::from_numer_denom_ms(10 * cs, 1);
-            encoder
-                .encode_frame(Frame::from_parts(frame, 0, 0, delay))
-                .map_err(|e| fail(e.to_string()))?;
+        // The gif crate's encoder as the image crate drives it (the same bytes), with each chunk's frames
+        // quantised in parallel: a frame's palette depends on that frame alone.
+        let mut sink = Some(&mut bytes);
+        let mut encoder: Option<gif::Encoder<&mut Vec<u8>>> = None;
+        for chunk in pngs.chunks(PREVIEW_CHUNK) {
+            let quantised: Vec<Result<gif::Frame<'static>, String>> = chunk
+                .par_iter()
+                .map(|png| {
+                    let frame = preview_frame(png)?;
+                    let (w, h) = (frame.width() as u16, frame.height() as u16);
+                    let mut rgba = frame.into_raw();
+                    let mut g = gif::Frame::from_rgba_speed(w, h, &mut rgba, PREVIEW_SPEED);
+                    g.delay = cs.min(u32::from(u16::MAX)) as u16;
+                    g.dispose = gif::DisposalMethod::Background;
+                    Ok(g)
+                })
+                .collect();
+            for frame in quantised {
+                let frame = frame.map_err(&fail)?;
+                if let Some(sink) = sink.take() {
+                    let mut e = gif::Encoder::new(sink, frame.width, frame.height, &[])
+                        .map_err(|e| fail(e.to_string()))?;
+                    e.set_repeat(gif::Repeat::Infinite)
+                        .map_err(|e| fail(e.to_string()))?;
+                    encoder = Some(e);
+                }
+                if let Some(e) = encoder.as_mut() {
+                    e.write_frame(&frame).map_err(|e| fail(e.to_string()))?;
+                }
+            }
         }
     }
     write_atomic(&path, &bytes)?;

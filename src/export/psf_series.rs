@@ -4,9 +4,9 @@ use std::path::Path;
 
 use crate::config::Config;
 use crate::error::Error;
-use crate::export::files::FrameFiles;
+use crate::export::files::{FrameFiles, FramePaths};
 use crate::export::frames::{
-    RunOptions, frame_range, hash_inputs, prepare_output, print_warnings, run_frames,
+    RunOptions, WriteJob, frame_range, hash_inputs, prepare_output, print_warnings, run_frames,
     write_run_files,
 };
 use crate::export::preview::write_preview;
@@ -15,6 +15,7 @@ use crate::eye::resources::FrameState;
 use crate::io::atomic::write_atomic;
 use crate::io::exr::{PsfHeader, psf_exr_bytes};
 use crate::io::png::{log_preview, png_grey16, png_rgb8};
+use crate::psf::wide_maps::WideImageMap;
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
 
@@ -59,21 +60,22 @@ pub const WIDE_SIDE: usize = 257;
 /// its share and binned into the centre, plus the wide part) and `wide.R`, `wide.G`, `wide.B` the wide
 /// part alone, as light per pixel; its header adds `wideFieldDeg`, `nearWeightR/G/B`, `taperStartDeg` and
 /// `taperEndDeg`. The whole PSF at full resolution is the near file psf_NNNN.exr × τ, normalised to sum
-/// nearWeight per channel, plus the `wide.*` channels.
-fn wide_exr(
+/// nearWeight per channel, plus the `wide.*` channels. Returns the header and the six planes (encoded
+/// by [`wide_exr_bytes`] on the writer thread), or None without a wide part.
+fn wide_planes(
     sim: &Simulation,
     header: &PsfHeader,
     field_deg: f64,
-    path: &Path,
-) -> Result<Option<Vec<u8>>, Error> {
+    map: &mut Option<WideImageMap>,
+) -> Option<(PsfHeader, [Vec<f32>; 6])> {
     let psf = sim.world.resource::<Psf>();
     let wide = sim.world.resource::<crate::psf::WidePsf>();
-    let Some(model) = wide.model.as_ref() else {
-        return Ok(None);
-    };
+    let model = wide.model.as_ref()?;
     let side = WIDE_SIDE;
     let dpp = field_deg / (side / 2) as f64;
-    let only = crate::psf::wide_maps::wide_image(&wide.frame, &model.axis, side, dpp);
+    // The image's linear map from the profile, made at the first frame.
+    let map = map.get_or_insert_with(|| WideImageMap::new(&model.axis, side, dpp));
+    let only = map.apply(&wide.frame);
     let mut whole = only.clone();
     for (c, plane) in whole.iter_mut().enumerate() {
         let near =
@@ -98,21 +100,85 @@ fn wide_exr(
         ("taperStartDeg", model.taper_deg.0),
         ("taperEndDeg", model.taper_deg.1),
     ];
-    let [r, g, b] = &whole;
-    let [wr, wg, wb] = &only;
-    Ok(Some(psf_exr_bytes(
-        side,
-        &[
-            ("R", r),
-            ("G", g),
-            ("B", b),
-            ("wide.R", wr),
-            ("wide.G", wg),
-            ("wide.B", wb),
-        ],
-        &header,
-        path,
-    )?))
+    let [r, g, b] = whole;
+    let [wr, wg, wb] = only;
+    Some((header, [r, g, b, wr, wg, wb]))
+}
+
+/// The wide PSF's EXR bytes from [`wide_planes`].
+fn wide_exr_bytes(
+    header: &PsfHeader,
+    planes: &[Vec<f32>; 6],
+    path: &Path,
+) -> Result<Vec<u8>, Error> {
+    let names = ["R", "G", "B", "wide.R", "wide.G", "wide.B"];
+    let channels: Vec<(&str, &[f32])> = names
+        .iter()
+        .zip(planes)
+        .map(|(&name, plane)| (name, plane.as_slice()))
+        .collect();
+    psf_exr_bytes(WIDE_SIDE, &channels, header, path)
+}
+
+/// Copies what frame `frame`'s PSF files need out of `sim` (after its step) and returns the job that
+/// encodes and writes them to `paths`: psf_NNNN.exr and .png, psf_wide_NNNN.exr, aperture_NNNN.png.
+/// `wide_map` keeps the wide image's map between frames.
+pub fn psf_files(
+    sim: &Simulation,
+    config: &Config,
+    psf_options: PsfOptions,
+    paths: &FramePaths,
+    (frame, state): (u64, &FrameState),
+    wide_map: &mut Option<WideImageMap>,
+) -> WriteJob<'static> {
+    // Copied here, encoded and written on the writer thread.
+    let psf = sim.world.resource::<Psf>();
+    let n = psf.n;
+    let header = psf_header(psf, state, frame, config.run.seed);
+    let planes: Vec<Vec<f32>> = if psf_options.mono {
+        vec![psf.mono.clone()]
+    } else {
+        psf.rgb.to_vec()
+    };
+    let wide = paths
+        .wide
+        .as_ref()
+        .and_then(|_| wide_planes(sim, &header, config.optics.wide_field_deg, wide_map));
+    let aperture = paths.aperture.as_ref().map(|_| {
+        sim.world
+            .resource::<crate::aperture::ApertureGrid>()
+            .transmission
+            .clone()
+    });
+    let paths = paths.clone();
+    let job = move || {
+        let (exr_path, png_path) = (&paths.exr, &paths.png);
+        let (exr, preview) = if let [m] = planes.as_slice() {
+            (
+                psf_exr_bytes(n, &[("Y", m)], &header, exr_path)?,
+                log_preview(n, [m, m, m], 6.0),
+            )
+        } else {
+            let [r, g, b] = [&planes[0], &planes[1], &planes[2]];
+            let exr = if psf_options.normalise_channels {
+                let [r, g, b] = [r, g, b].map(|plane| unit_sum(plane));
+                psf_exr_bytes(n, &[("R", &r), ("G", &g), ("B", &b)], &header, exr_path)?
+            } else {
+                psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, exr_path)?
+            };
+            (exr, log_preview(n, [r, g, b], 6.0))
+        };
+        write_atomic(exr_path, &exr)?;
+        write_atomic(png_path, &png_rgb8(n as u32, n as u32, preview, png_path)?)?;
+        if let (Some(path), Some((header, planes))) = (&paths.wide, &wide) {
+            write_atomic(path, &wide_exr_bytes(header, planes, path)?)?;
+        }
+        if let (Some(path), Some(t)) = (&paths.aperture, &aperture) {
+            write_atomic(path, &png_grey16(n, t, path)?)?;
+        }
+        Ok(())
+    };
+    Box::new(job)
 }
 
 /// `eyeglare psf`: psf_NNNN.exr and .png (+ aperture_NNNN.png), state.csv, state.png, run.json.
@@ -147,6 +213,7 @@ pub fn psf_series(
         aperture: psf_options.save_aperture,
         wide,
     };
+    let mut wide_map = None;
     let log = run_frames(
         &mut sim,
         frames,
@@ -155,38 +222,14 @@ pub fn psf_series(
         &files,
         |_, _| Ok(()),
         |sim, paths, frame, state| {
-            let psf = sim.world.resource::<Psf>();
-            let n = psf.n;
-            let header = psf_header(psf, state, frame, config.run.seed);
-            let (exr_path, png_path) = (&paths.exr, &paths.png);
-            let (exr, preview) = if psf_options.mono {
-                let m = psf.mono.as_slice();
-                (
-                    psf_exr_bytes(n, &[("Y", m)], &header, exr_path)?,
-                    log_preview(n, [m, m, m], 6.0),
-                )
-            } else {
-                let [r, g, b] = &psf.rgb;
-                let exr = if psf_options.normalise_channels {
-                    let [r, g, b] = [r, g, b].map(|plane| unit_sum(plane));
-                    psf_exr_bytes(n, &[("R", &r), ("G", &g), ("B", &b)], &header, exr_path)?
-                } else {
-                    psf_exr_bytes(n, &[("R", r), ("G", g), ("B", b)], &header, exr_path)?
-                };
-                (exr, log_preview(n, [r, g, b], 6.0))
-            };
-            write_atomic(exr_path, &exr)?;
-            write_atomic(png_path, &png_rgb8(n as u32, n as u32, preview, png_path)?)?;
-            if let Some(path) = &paths.wide
-                && let Some(bytes) = wide_exr(sim, &header, config.optics.wide_field_deg, path)?
-            {
-                write_atomic(path, &bytes)?;
-            }
-            if let Some(path) = &paths.aperture {
-                let grid = sim.world.resource::<crate::aperture::ApertureGrid>();
-                write_atomic(path, &png_grey16(n, &grid.transmission, path)?)?;
-            }
-            Ok(())
+            Ok(psf_files(
+                sim,
+                config,
+                psf_options,
+                paths,
+                (frame, state),
+                &mut wide_map,
+            ))
         },
     )?;
     let dpp = sim.world.resource::<Psf>().degrees_per_pixel;

@@ -27,18 +27,24 @@ impl LogAxis {
         (self.ln_lo + self.step * j as f64).exp()
     }
 
-    /// Linear interpolation in ln of the table `values` at `v` (0 outside the axis).
-    pub fn interpolate(&self, values: &[f64], v: f64) -> f64 {
+    /// Where `v` falls on the axis: the node j below it and the fraction f towards j + 1, by which
+    /// [`LogAxis::interpolate`] weighs the table (None outside the axis).
+    pub fn locate(&self, v: f64) -> Option<(usize, f64)> {
         if v <= 0.0 {
-            return 0.0;
+            return None;
         }
         let x = (v.ln() - self.ln_lo) / self.step;
         if x < 0.0 || x > (self.n - 1) as f64 {
-            return 0.0;
+            return None;
         }
         let j = (x.floor() as usize).min(self.n - 2);
-        let f = x - j as f64;
-        values[j] * (1.0 - f) + values[j + 1] * f
+        Some((j, x - j as f64))
+    }
+
+    /// Linear interpolation in ln of the table `values` at `v` (0 outside the axis).
+    pub fn interpolate(&self, values: &[f64], v: f64) -> f64 {
+        self.locate(v)
+            .map_or(0.0, |(j, f)| values[j] * (1.0 - f) + values[j + 1] * f)
     }
 }
 

@@ -26,44 +26,113 @@ pub fn composite_profile(
 /// The frame's wide part on an equidistant angular grid of `side` × `side` pixels of `deg_per_px`
 /// (the optical axis at the centre pixel side/2; pixel (i, j) at ((j − c)Δ, (i − c)Δ) degrees): per
 /// channel (R, G, B) the light in each pixel, W_c(θ)·Ω. Ω of an azimuthal equidistant map is
-/// Δ² sin θ/θ; each pixel is sampled on 2 × 2 points, more towards the axis (4, 8, 16 within 40, 12, 3
-/// pixels; 96 × 96 next to it, where the fill starts with a step at 0.1°): the profile falls as θ⁻²
-/// there, and coarse point samples of it overestimate.
+/// Δ² sin θ/θ; each pixel is sampled on 2 × 2 points, 16 × 16 within 3 pixels of the axis (where the
+/// profile falls as θ⁻² and the fill starts with a step at 0.1°, and coarse point samples of it
+/// overestimate). Evaluated point by point: the oracle of [`WideImageMap`], which `eyeglare psf` uses.
 pub fn wide_image(
     frame: &WideFrame,
     axis: &LogAxis,
     side: usize,
     deg_per_px: f64,
 ) -> [Vec<f32>; 3] {
-    let c = (side / 2) as f64;
     let mut out: [Vec<f32>; 3] = Default::default();
     for (ch, plane) in out.iter_mut().enumerate() {
         let density = &frame.density[ch];
         *plane = (0..side * side)
             .map(|p| {
-                let (dy, dx) = ((p / side) as f64 - c, (p % side) as f64 - c);
-                let s = if dx.abs() <= 3.0 && dy.abs() <= 3.0 {
-                    16
-                } else {
-                    2
-                };
                 let mut v = 0.0;
-                for a in 0..s {
-                    for b in 0..s {
-                        let x = dx + (b as f64 + 0.5) / s as f64 - 0.5;
-                        let y = dy + (a as f64 + 0.5) / s as f64 - 0.5;
-                        let theta = (x * x + y * y).sqrt() * deg_per_px;
-                        let t = theta.to_radians();
-                        let sinc = if t > 1e-12 { t.sin() / t } else { 1.0 };
-                        let omega = (deg_per_px.to_radians() / s as f64).powi(2) * sinc;
-                        v += axis.interpolate(density, theta) * omega;
-                    }
-                }
+                pixel_samples(p, side, deg_per_px, |theta, omega| {
+                    v += axis.interpolate(density, theta) * omega;
+                });
                 v as f32
             })
             .collect();
     }
     out
+}
+
+/// Calls `f(θ, Ω)` for each sample point of pixel `p` of the wide image (see [`wide_image`]): its angle
+/// from the axis in degrees and the solid angle it stands for, sr.
+fn pixel_samples(p: usize, side: usize, deg_per_px: f64, mut f: impl FnMut(f64, f64)) {
+    let c = (side / 2) as f64;
+    let (dy, dx) = ((p / side) as f64 - c, (p % side) as f64 - c);
+    let s = if dx.abs() <= 3.0 && dy.abs() <= 3.0 {
+        16
+    } else {
+        2
+    };
+    for a in 0..s {
+        for b in 0..s {
+            let x = dx + (b as f64 + 0.5) / s as f64 - 0.5;
+            let y = dy + (a as f64 + 0.5) / s as f64 - 0.5;
+            let theta = (x * x + y * y).sqrt() * deg_per_px;
+            let t = theta.to_radians();
+            let sinc = if t > 1e-12 { t.sin() / t } else { 1.0 };
+            f(theta, (deg_per_px.to_radians() / s as f64).powi(2) * sinc);
+        }
+    }
+}
+
+/// [`wide_image`] as a linear map, made once for an axis and image geometry: each pixel is a weighted
+/// sum of the profile's nodes (its sample points' interpolation weights × their solid angles, merged
+/// per node), so that a frame costs a few multiply–adds per pixel instead of a logarithm, a sine and a
+/// square root per sample point. Equal to [`wide_image`] up to rounding (tests/wide.rs).
+pub struct WideImageMap {
+    /// Image side, pixels.
+    pub side: usize,
+    /// Pixel size, degrees.
+    pub deg_per_px: f64,
+    /// Per pixel, its range in `terms`.
+    starts: Vec<u32>,
+    /// (profile node, weight) terms, pixel after pixel.
+    terms: Vec<(u32, f64)>,
+}
+
+impl WideImageMap {
+    /// The map of `axis`'s profiles onto a `side`² image of `deg_per_px`.
+    pub fn new(axis: &LogAxis, side: usize, deg_per_px: f64) -> Self {
+        let mut starts = Vec::with_capacity(side * side + 1);
+        let mut terms: Vec<(u32, f64)> = Vec::new();
+        for p in 0..side * side {
+            starts.push(terms.len() as u32);
+            let first = terms.len();
+            pixel_samples(p, side, deg_per_px, |theta, omega| {
+                let Some((j, f)) = axis.locate(theta) else {
+                    return;
+                };
+                for (node, w) in [(j, 1.0 - f), (j + 1, f)] {
+                    match terms[first..].iter_mut().find(|t| t.0 == node as u32) {
+                        Some(t) => t.1 += w * omega,
+                        None => terms.push((node as u32, w * omega)),
+                    }
+                }
+            });
+        }
+        starts.push(terms.len() as u32);
+        Self {
+            side,
+            deg_per_px,
+            starts,
+            terms,
+        }
+    }
+
+    /// The wide image of `frame` (as [`wide_image`] gives it).
+    pub fn apply(&self, frame: &WideFrame) -> [Vec<f32>; 3] {
+        std::array::from_fn(|ch| {
+            let density = &frame.density[ch];
+            self.starts
+                .windows(2)
+                .map(|r| {
+                    let terms = &self.terms[r[0] as usize..r[1] as usize];
+                    terms
+                        .iter()
+                        .map(|&(k, w)| density[k as usize] * w)
+                        .sum::<f64>() as f32
+                })
+                .collect()
+        })
+    }
 }
 
 /// Adds the centred N × N plane `near` (sample spacing `near_deg` degrees, values as light per sample),

@@ -128,7 +128,9 @@ fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
     // What the crate's accessors unwrap and its validation lets through.
     for (i, image) in json.images.iter().enumerate() {
         if image.uri.is_none() && (image.buffer_view.is_none() || image.mime_type.is_none()) {
-            return Err(format!("images[{i}]: allowed a uri, or a bufferView with a mimeType"));
+            return Err(format!(
+                "images[{i}]: allowed a uri, or a bufferView with a mimeType"
+            ));
         }
     }
     for (i, camera) in json.cameras.iter().enumerate() {
