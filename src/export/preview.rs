@@ -75,8 +75,7 @@ pub fn write_preview(
                 .map(|png| {
                     let frame = preview_frame(png)?;
                     let (w, h) = (frame.width() as u16, frame.height() as u16);
-                    let mut rgba = frame.into_raw();
-                    let mut g = gif::Frame::from_rgba_speed(w, h, &mut rgba, PREVIEW_SPEED);
+                    let mut g = quantise(w, h, frame.into_raw());
                     g.delay = cs.min(u32::from(u16::MAX)) as u16;
                     g.dispose = gif::DisposalMethod::Background;
                     Ok(g)
@@ -99,6 +98,37 @@ pub fn write_preview(
     }
     write_atomic(&path, &bytes)?;
     Ok(Some(path))
+}
+
+/// `gif::Frame::from_rgba_speed` for opaque frames, with the same bytes: up to 256 colours exactly, else
+/// NeuQuant at [`PREVIEW_SPEED`], each distinct colour looked up in its network once (a PSF preview is
+/// mostly black; the gif crate searches the network for every pixel).
+fn quantise(w: u16, h: u16, mut rgba: Vec<u8>) -> gif::Frame<'static> {
+    let mut colours = std::collections::HashSet::new();
+    let many = rgba.chunks_exact(4).any(|p| {
+        colours.insert([p[0], p[1], p[2]]);
+        colours.len() > 256
+    });
+    if !many {
+        return gif::Frame::from_rgba_speed(w, h, &mut rgba, PREVIEW_SPEED);
+    }
+    let network = color_quant::NeuQuant::new(PREVIEW_SPEED, 256, &rgba);
+    let mut index = std::collections::HashMap::new();
+    let buffer: Vec<u8> = rgba
+        .chunks_exact(4)
+        .map(|p| {
+            *index
+                .entry([p[0], p[1], p[2]])
+                .or_insert_with(|| network.index_of(p) as u8)
+        })
+        .collect();
+    gif::Frame {
+        width: w,
+        height: h,
+        buffer: std::borrow::Cow::Owned(buffer),
+        palette: Some(network.color_map_rgb()),
+        ..gif::Frame::default()
+    }
 }
 
 /// One frame PNG, downscaled to at most [`PREVIEW_MAX_WIDTH`] wide, as RGBA.
