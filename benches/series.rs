@@ -1,14 +1,15 @@
 //! Whole runs at 2 threads: `eyeglare psf` of 24 frames at 512² into a temporary folder, as the command
 //! runs it (compute, the writer thread's encoding and writing, state files, the preview GIF), beside
-//! writing one frame's files alone (copying them out of a computed frame, encoding and writing, on one
-//! thread). Issue 18's measure: the series' time per frame against the PSF frame (benches/frame.rs,
-//! `psf_frame/2t/512`) plus the files alone.
+//! writing its files alone: one frame's files (copying them out of a computed frame, encoding and
+//! writing, on one thread) and the run's preview GIF of the 24 frames. Issue 18's measure: the series'
+//! time per frame against the PSF frame (benches/frame.rs, `psf_frame/2t/512`) plus its files alone.
 
 mod support;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeglare::export::files::FrameFiles;
 use eyeglare::export::frames::RunOptions;
+use eyeglare::export::preview::write_preview;
 use eyeglare::export::psf_series::{PsfOptions, psf_files, psf_series};
 
 fn series(c: &mut Criterion) {
@@ -53,6 +54,18 @@ fn series(c: &mut Criterion) {
                 &mut map,
             )()
             .expect("the files are written")
+        })
+    });
+    // The run's preview.gif alone, from the series' frame PNGs (made once the frames are written).
+    let files = FrameFiles::Psf {
+        out: dir.clone(),
+        aperture: false,
+        wide: true,
+    };
+    group.bench_function(format!("preview_gif_{frames}_frames_2t"), |b| {
+        b.iter(|| {
+            pool.install(|| write_preview(&files, (0, frames), config.run.fps))
+                .expect("the preview is written")
         })
     });
     group.finish();
