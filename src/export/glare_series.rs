@@ -113,7 +113,8 @@ fn scene_simulation(
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let margin = config.glare.max_margin_px as usize;
     let estimate =
-        crate::export::memory::estimate_bytes(config, Some((w, h, margin)), scene.triangles.len());
+        crate::export::memory::estimate_bytes(config, Some((w, h, margin)), scene.triangles.len())
+            + scene.texture_bytes();
     crate::export::memory::check_fits(estimate, "render")?;
     let renderer = Renderer::new(scene);
     let camera = renderer.scene().camera.clone();

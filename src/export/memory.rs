@@ -13,7 +13,8 @@
 //! - the frame with its margin (source, bright and convolved planes, the wide part's levels): 44 B per
 //!   pixel, and 12 B per output pixel;
 //! - the convolver (3 channels × 2 spectra of (W_pad/2 + 1) × H_pad complex): 48 B per padded half-pixel;
-//! - the rendered scene: about 200 B per triangle (triangles, BVH and prepared copies);
+//! - the rendered scene: about 200 B per triangle (triangles, BVH and prepared copies), and its decoded
+//!   textures (12 B per texel, added by the caller: [`crate::camera::scene::Scene::texture_bytes`]);
 //! - the frames on their way to the writer thread (`WRITE_QUEUE` waiting and one being written, see
 //!   [`crate::export::frames::run_frames`]), each with its PSF planes and encoded files (32 B per PSF
 //!   sample) and its image, glare-only image and encoded files (40 B per output pixel).

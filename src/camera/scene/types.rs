@@ -248,6 +248,20 @@ impl Scene {
         }
     }
 
+    /// The bytes the scene's decoded textures hold (each image once, however many materials use it).
+    pub fn texture_bytes(&self) -> u64 {
+        let mut seen: Vec<*const Vec<[f32; 3]>> = Vec::new();
+        let mut bytes = 0;
+        for t in &self.textures {
+            let p = std::sync::Arc::as_ptr(&t.texels);
+            if !seen.contains(&p) {
+                seen.push(p);
+                bytes += (t.texels.len() * std::mem::size_of::<[f32; 3]>()) as u64;
+            }
+        }
+        bytes
+    }
+
     /// The albedo and emission of triangle `original` (its index in `triangles`) at barycentrics `(u, v)`:
     /// the material's colours times its textures at the interpolated coordinates.
     pub fn surface_colours(

@@ -107,7 +107,7 @@ pub fn load_gltf(
 
 /// Parses and validates a glTF or GLB file. The POSITION accessor indices, images' sources and cameras'
 /// projections are checked first: gltf 1.4.1's validation indexes the first unchecked and its readers
-/// unwrap the others (found by the fuzz target).
+/// unwrap the others (the first two found by the fuzz target, the third by reading the crate).
 fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
     let file = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
     let json = file.document.into_json();
