@@ -27,10 +27,11 @@
 //!    that σ is at least a third of a pixel.
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::glare::appearance::{Referred, Viewing};
 use crate::glare::mesopic::{V0, acuity_cpd, mesopic, rod_tint, scotopic_luminance};
-use crate::util::colour::{luminance, srgb8};
+use crate::util::colour::{log10_table, luminance, srgb8};
 use crate::util::image::HdrImage;
 
 /// Where the roll-off starts, as a fraction of the display's white luminance: display luminance from
@@ -107,7 +108,8 @@ impl NightVision {
         if l <= 0.0 {
             return 0.0;
         }
-        let t = ((l.log10() - LOG_MIN) * STEPS).clamp(0.0, (self.curve.len() - 1) as f64);
+        let t = ((f64::from(log10_table(l as f32)) - LOG_MIN) * STEPS)
+            .clamp(0.0, (self.curve.len() - 1) as f64);
         let i = (t as usize).min(self.curve.len() - 2);
         let f = (t - i as f64) as f32;
         self.curve[i] * (1.0 - f) + self.curve[i + 1] * f
@@ -128,16 +130,18 @@ impl NightVision {
         (chroma * self.display_value(f64::from(lmes))).min(Vec3::ONE)
     }
 
-    /// Maps a frame to 8-bit sRGB.
+    /// Maps a frame to 8-bit sRGB, pixels in parallel (each on its own, so the bytes do not depend on the
+    /// thread count).
     pub fn map(&self, image: &HdrImage) -> Vec<u8> {
-        let mut linear: Vec<Vec3> = image.rgb.iter().map(|&p| self.pixel(p)).collect();
+        let mut linear: Vec<Vec3> = image.rgb.par_iter().map(|&p| self.pixel(p)).collect();
         if self.blur_px > 0.0 {
             gaussian_blur(&mut linear, image.width, image.height, self.blur_px);
         }
-        linear
-            .iter()
-            .flat_map(|p| p.to_array().map(srgb8))
-            .collect()
+        let mut out = vec![0u8; linear.len() * 3];
+        out.par_chunks_mut(3).zip(&linear).for_each(|(o, p)| {
+            o.copy_from_slice(&p.to_array().map(srgb8));
+        });
+        out
     }
 }
 

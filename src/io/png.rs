@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use crate::error::Error;
-use crate::util::colour::srgb8;
+use crate::util::colour::{log10_table, srgb8};
 
 /// Encodes `img` as PNG with fast deflate: for previews and plots it writes files about as small as the
 /// default level (a 256² PSF preview: 78 kB in 0.42 ms against 81 kB in 6.7 ms).
@@ -51,30 +51,6 @@ pub fn png_grey16(n: usize, values: &[f32], path: &Path) -> Result<Vec<u8>, Erro
     encode_png(&img, path)
 }
 
-/// Mantissa bits that index the logarithm's table.
-const LOG_BITS: u32 = 12;
-
-/// log₁₀ of a positive f32 from its exponent and a table of log₂(1 + i/4096), interpolated linearly in
-/// the mantissa's remaining 11 bits: absolute error under 1e-6 for normal numbers (tested against the
-/// f64 logarithm); subnormals (below 1.2·10⁻³⁸) read as 2⁻¹²⁷.
-pub fn log10_table(x: f32) -> f32 {
-    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| {
-        (0..=1u32 << LOG_BITS)
-            .map(|i| (1.0 + f64::from(i) / f64::from(1u32 << LOG_BITS)).log2() as f32)
-            .collect()
-    });
-    let bits = x.to_bits();
-    let exponent = ((bits >> 23) & 0xff) as i32 - 127;
-    let mantissa = bits & 0x7f_ffff;
-    let i = (mantissa >> (23 - LOG_BITS)) as usize;
-    let f = f64::from(mantissa & ((1 << (23 - LOG_BITS)) - 1)) / f64::from(1u32 << (23 - LOG_BITS));
-    let (t0, t1) = (f64::from(table[i]), f64::from(table[i + 1]));
-    // In f64: the exponent's integer part would take an f32's precision from the fraction.
-    let log2 = f64::from(exponent) + t0 + (t1 - t0) * f;
-    (log2 * std::f64::consts::LOG10_2) as f32
-}
-
 /// A log-scaled preview of RGB planes: each pixel maps log₁₀(v / peak) over `decades` decades to 0..=1
 /// (hue kept by scaling all three channels by the luminance mapping), sRGB-encoded; the logarithm by
 /// [`log10_table`] and the code by [`srgb8`]'s thresholds, with no libm call per pixel.
@@ -100,25 +76,4 @@ pub fn log_preview(n: usize, planes: [&[f32]; 3], decades: f32) -> Vec<u8> {
         }
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_table_logarithm_matches_log10() {
-        // Every 997th f32 from 1e-30 to 1e6, and the powers of ten, against the f64 logarithm (the f32
-        // result's rounding is up to 9.5e-7 at 30).
-        let (lo, hi) = (1e-30f32.to_bits(), 1e6f32.to_bits());
-        let mut worst = 0.0f32;
-        for bits in (lo..hi)
-            .step_by(997)
-            .chain((-30..=6).map(|k| 10f32.powi(k).to_bits()))
-        {
-            let x = f32::from_bits(bits);
-            worst = worst.max((f64::from(log10_table(x)) - f64::from(x).log10()).abs() as f32);
-        }
-        assert!(worst < 1e-6, "largest error {worst:e}");
-    }
 }
