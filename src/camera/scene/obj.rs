@@ -189,13 +189,20 @@ pub(super) fn load_obj(
                 .then(|| mesh.texcoord_indices.get(3 * f..3 * f + 3))
                 .flatten()
                 .and_then(|c| Some([coordinate(c[0])?, coordinate(c[1])?, coordinate(c[2])?]));
-            scene.push_triangle(
-                Triangle {
-                    v: [vertex(face[0]), vertex(face[1]), vertex(face[2])],
-                    material,
-                },
-                Corners { normals, uvs },
-            );
+            let v = [vertex(face[0]), vertex(face[1]), vertex(face[2])];
+            if !v.iter().all(|p| p.is_finite()) {
+                return Err(bad(
+                    path,
+                    0,
+                    format!(
+                        "face {}: a vertex is not finite after scale {} and translate: allowed sizes \
+                         that stay finite",
+                        f + 1,
+                        entry.scale
+                    ),
+                ));
+            }
+            scene.push_triangle(Triangle { v, material }, Corners { normals, uvs });
         }
     }
     Ok(())

@@ -62,8 +62,17 @@ impl Walk<'_, '_> {
                 .get(&p.material(), self.scene, self.entry, self.warnings)?;
         let normals = self.normals(p, n, transform)?;
         let uvs = self.coordinates(p, n, sets)?;
+        let placed: Vec<Vec3> = positions
+            .iter()
+            .map(|&v| transform.transform_point3(v))
+            .collect();
+        if let Some(k) = placed.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "POSITION {k} is not finite under its node's transform and the scene file's placement"
+            ));
+        }
         for [a, b, c] in triangles {
-            let v = [a, b, c].map(|k| transform.transform_point3(positions[k as usize]));
+            let v = [a, b, c].map(|k| placed[k as usize]);
             self.scene.push_triangle(
                 Triangle { v, material },
                 Corners {
