@@ -40,6 +40,12 @@ pub(crate) struct FrameWriter<'a> {
 }
 
 impl<'a> FrameWriter<'a> {
+    /// The thumbnails the writer kept, in frame order.
+    pub(crate) fn take_thumbnails(&self) -> Vec<(u64, Vec<u8>)> {
+        let mut kept = self.thumbnails.lock().unwrap_or_else(|p| p.into_inner());
+        std::mem::take(&mut *kept)
+    }
+
     /// Copies what frame `frame`'s files need out of `sim` and returns the job that encodes and writes
     /// them to `paths`.
     pub(crate) fn write(

@@ -357,12 +357,7 @@ pub fn glare_series(
     if let Some(gif) = write_preview(&files, frame_range(frames, options), run.config.run.fps)? {
         paths.push(gif);
     }
-    let thumbnails = std::mem::take(
-        &mut *writer
-            .thumbnails
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner()),
-    );
+    let thumbnails = writer.take_thumbnails();
     if glare.contact_sheet && !thumbnails.is_empty() {
         let path = out.join("contact.png");
         let (tw, th) = ((run.width / 4).max(1), (run.height / 4).max(1));
