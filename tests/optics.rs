@@ -708,10 +708,9 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
             (whole - only - near).abs() < 2e-3,
             "{c}: whole {whole}, wide {only}, near weight {near}"
         );
-        // Beyond the ±60° square only the CIE tail is left (about 1 %). Known error: at this export's
-        // 0.47° pixels the image holds 0.4 % more light than the profile's integral (0.12° pixels
-        // agree with it to the tail beyond the square); so the bound is 1.005, not 1.
-        assert!(whole > 0.985 && whole < 1.005, "{c}: {whole}");
+        // Beyond the ±60° square only the CIE tail is left: CIE 180 puts 0.88 % of the light there, and
+        // the image holds the profile's light over its square to 1.5e-4 (tests/wide.rs).
+        assert!(whole > 0.985 && whole < 0.995, "{c}: {whole}");
     }
     for f in [
         "psf_0000.png",

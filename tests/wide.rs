@@ -364,3 +364,47 @@ fn the_wide_image_map_equals_the_point_by_point_image() {
     }
     assert!(worst < 1e-5, "largest relative difference {worst:e}");
 }
+
+#[test]
+fn the_wide_image_holds_the_profiles_light_over_its_square() {
+    // The exported image (257² azimuthal-equidistant pixels over ±60°) against a 1-D quadrature of the
+    // same profile: ∫ W(θ) 2π sin θ q(θ) dθ, with q(θ) the share of the ring at θ inside the square
+    // |x|, |y| ≤ h (1 up to h, then 1 − (4/π) arccos(h/θ) up to h√2). Before the pixels near the axis were
+    // sampled finely enough, the image held 0.37 % too much light.
+    use eyeglare::psf::wide_maps::WideImageMap;
+    let sim = optics_sim(&Config::default(), false);
+    let wide = sim.world.resource::<WidePsf>();
+    let model = wide
+        .model
+        .as_ref()
+        .expect("the default eye has a wide part");
+    let (side, dpp) = (257, 60.0 / 128.0);
+    let image = WideImageMap::new(&model.axis, side, dpp).apply(&wide.frame);
+    let h = (side as f64 / 2.0) * dpp;
+    let inside = |t: f64| {
+        if t <= h {
+            1.0
+        } else if t >= h * std::f64::consts::SQRT_2 {
+            0.0
+        } else {
+            1.0 - (4.0 / std::f64::consts::PI) * (h / t).acos()
+        }
+    };
+    for c in 0..3 {
+        let density = &wide.frame.density[c];
+        // Log steps from 10⁻⁴° (the profile is 0 below its axis) to the square's corner.
+        let steps = 400_000;
+        let (lo, hi) = (1e-4f64.ln(), (h * std::f64::consts::SQRT_2).ln());
+        let mut expected = 0.0;
+        for k in 0..steps {
+            let t = (lo + (k as f64 + 0.5) / steps as f64 * (hi - lo)).exp();
+            let dt = t * (hi - lo) / steps as f64;
+            let solid = std::f64::consts::TAU * t.to_radians().sin() * dt.to_radians();
+            expected += model.axis.interpolate(density, t) * solid * inside(t);
+        }
+        let got: f64 = image[c].iter().map(|&v| f64::from(v)).sum();
+        let error = got / expected - 1.0;
+        eprintln!("channel {c}: image {got:.6}, quadrature {expected:.6}, {error:+.2e}");
+        assert!(error.abs() < 5e-4, "channel {c}: {got} against {expected}");
+    }
+}

@@ -26,9 +26,11 @@ pub fn composite_profile(
 /// The frame's wide part on an equidistant angular grid of `side` × `side` pixels of `deg_per_px`
 /// (the optical axis at the centre pixel side/2; pixel (i, j) at ((j − c)Δ, (i − c)Δ) degrees): per
 /// channel (R, G, B) the light in each pixel, W_c(θ)·Ω. Ω of an azimuthal equidistant map is
-/// Δ² sin θ/θ; each pixel is sampled on 2 × 2 points, 16 × 16 within 3 pixels of the axis (where the
-/// profile falls as θ⁻² and the fill starts with a step at 0.1°, and coarse point samples of it
-/// overestimate). Evaluated point by point: the oracle of [`WideImageMap`], which `eyeglare psf` uses.
+/// Δ² sin θ/θ; each pixel is sampled on s × s points at most 1.5 % of its nearest angle apart (of 0.1°
+/// at least), 2 × 2 at least: the profile falls as θ⁻² and the fill starts with a step at 0.1°, where
+/// coarse point samples overestimate (16 × 16 points in the central 7 × 7 pixels of 0.47° put 0.37 %
+/// too much light in the image). Evaluated point by point: the oracle of [`WideImageMap`], which
+/// `eyeglare psf` uses.
 pub fn wide_image(
     frame: &WideFrame,
     axis: &LogAxis,
@@ -56,11 +58,12 @@ pub fn wide_image(
 fn pixel_samples(p: usize, side: usize, deg_per_px: f64, mut f: impl FnMut(f64, f64)) {
     let c = (side / 2) as f64;
     let (dy, dx) = ((p / side) as f64 - c, (p % side) as f64 - c);
-    let s = if dx.abs() <= 3.0 && dy.abs() <= 3.0 {
-        16
-    } else {
-        2
-    };
+    // Sample points at most 1.5 % of the pixel's nearest angle apart (of 0.1° at least, where the fill
+    // starts), 2 × 2 at least: the midpoint rule's error on a θ⁻² profile is (h/θ)²/4, 6·10⁻⁵ here.
+    let nearest = (dx.abs() - 0.5).max(0.0).hypot((dy.abs() - 0.5).max(0.0)) * deg_per_px;
+    let s = (deg_per_px / (0.015 * nearest.max(0.1)))
+        .ceil()
+        .clamp(2.0, 512.0) as usize;
     for a in 0..s {
         for b in 0..s {
             let x = dx + (b as f64 + 0.5) / s as f64 - 0.5;
