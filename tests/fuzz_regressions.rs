@@ -78,38 +78,13 @@ fn image_crashes_are_errors() {
     }
 }
 
+#[path = "fuzz/fuzz_targets/gltf_input.rs"]
+mod gltf_input;
+
 #[test]
 fn gltf_crashes_are_errors() {
-    // The gltf target's layout: first byte odd → the rest splits at its first NUL into the mesh file and
-    // the bytes every other path serves; bit 2 asks for the file's camera.
     for (input, data) in inputs("gltf") {
-        let (&layout, rest) = data.split_first().unwrap();
-        let (mesh, other) = if layout & 1 == 1 {
-            let mut parts = rest.splitn(2, |b| *b == 0);
-            (parts.next().unwrap_or_default(), parts.next())
-        } else {
-            (rest, None)
-        };
-        let name = if mesh.starts_with(b"glTF") {
-            "m.glb"
-        } else {
-            "m.gltf"
-        };
-        let scene = format!(
-            "[camera]\nfrom_gltf = {}\nwidth = 4\nheight = 4\n[[mesh]]\npath = \"{name}\"\n",
-            layout & 2 == 2
-        );
-        let (mesh, other) = (mesh.to_vec(), other.map(<[u8]>::to_vec));
-        let read = move |p: &Path| -> std::io::Result<Vec<u8>> {
-            match p.to_str() {
-                Some("scene.toml") => Ok(scene.clone().into_bytes()),
-                Some(n) if n == name => Ok(mesh.clone()),
-                _ => other
-                    .clone()
-                    .ok_or_else(|| std::io::ErrorKind::NotFound.into()),
-            }
-        };
-        let result = eyeglare::camera::scene::Scene::load_from(Path::new("scene.toml"), &read);
+        let result = gltf_input::load(&data).expect("a crash input is not empty");
         assert!(
             result.is_err(),
             "{}: the malformed glTF must be refused",

@@ -339,18 +339,25 @@ fn retinal_brightness_follows_the_lids_and_a_blink_fades() {
     assert!(closed >= 1, "no frame was (nearly) closed: {gains:?}");
 }
 
-#[test]
-fn the_wide_image_map_equals_the_point_by_point_image() {
-    // The map `eyeglare psf` uses for psf_wide_NNNN.exr against the image evaluated point by point, on
-    // the default eye's frame 1 (257² pixels over ±60°, as exported).
-    use eyeglare::psf::wide_maps::{WideImageMap, wide_image};
-    let sim = optics_sim(&Config::default(), false);
+/// The frame's wide part and model, and the exported image's side and pixel size (as `eyeglare psf`
+/// writes psf_wide_NNNN.exr at the default ±60°).
+fn exported_wide(sim: &eyeglare::Simulation) -> (&WidePsf, &WideModel, (usize, f64)) {
     let wide = sim.world.resource::<WidePsf>();
     let model = wide
         .model
         .as_ref()
         .expect("the default eye has a wide part");
-    let (side, dpp) = (257, 60.0 / 128.0);
+    let side = eyeglare::export::psf_series::WIDE_SIDE;
+    (wide, model, (side, 60.0 / (side / 2) as f64))
+}
+
+#[test]
+fn the_wide_image_map_equals_the_point_by_point_image() {
+    // The map `eyeglare psf` uses for psf_wide_NNNN.exr against the image evaluated point by point, on
+    // the default eye's frame 1.
+    use eyeglare::psf::wide_maps::{WideImageMap, wide_image};
+    let sim = optics_sim(&Config::default(), false);
+    let (wide, model, (side, dpp)) = exported_wide(&sim);
     let oracle = wide_image(&wide.frame, &model.axis, side, dpp);
     let fast = WideImageMap::new(&model.axis, side, dpp).apply(&wide.frame);
     let mut worst = 0.0f64;
@@ -373,12 +380,7 @@ fn the_wide_image_holds_the_profiles_light_over_its_square() {
     // sampled finely enough, the image held 0.37 % too much light.
     use eyeglare::psf::wide_maps::WideImageMap;
     let sim = optics_sim(&Config::default(), false);
-    let wide = sim.world.resource::<WidePsf>();
-    let model = wide
-        .model
-        .as_ref()
-        .expect("the default eye has a wide part");
-    let (side, dpp) = (257, 60.0 / 128.0);
+    let (wide, model, (side, dpp)) = exported_wide(&sim);
     let image = WideImageMap::new(&model.axis, side, dpp).apply(&wide.frame);
     let h = (side as f64 / 2.0) * dpp;
     let inside = |t: f64| {

@@ -153,7 +153,8 @@ pub fn psf_files(
     let paths = paths.clone();
     let job = move || {
         let (exr_path, png_path) = (&paths.exr, &paths.png);
-        let (exr, preview) = if let [m] = planes.as_slice() {
+        let (exr, preview) = if psf_options.mono {
+            let m = &planes[0];
             (
                 psf_exr_bytes(n, &[("Y", m)], &header, exr_path)?,
                 log_preview(n, [m, m, m], 6.0),

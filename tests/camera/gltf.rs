@@ -4,7 +4,7 @@
 //! malformed glTF refused with one line.
 
 use super::*;
-use eyeglare::camera::scene::texture::srgb_to_linear;
+use eyeglare::util::colour::srgb_decode;
 
 fn data(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -20,7 +20,7 @@ fn load(name: &str) -> Scene {
 /// bottom right.
 fn quadrants() -> [Vec3; 4] {
     [[200, 40, 40], [40, 200, 40], [40, 40, 200], [128, 128, 128]]
-        .map(|c: [u8; 3]| Vec3::from(c.map(|x| srgb_to_linear(f32::from(x) / 255.0))))
+        .map(|c: [u8; 3]| Vec3::from(c.map(|x| srgb_decode(f32::from(x) / 255.0))))
 }
 
 fn assert_close(got: [f32; 3], want: Vec3, what: &str) {

@@ -1,8 +1,8 @@
 //! Image textures on meshes: MTL `map_Kd` / `map_Ke` and glTF base-colour / emissive textures.
 //!
 //! A texture is decoded once (PNG or JPEG through the image crate) into linear Rec. 709 RGB: 8-bit codes
-//! through the sRGB transfer function (IEC 61966-2-1), as both formats store colour, by a 256-entry table
-//! that equals the formula; 16-bit codes through the same formula. It is sampled bilinearly at texel
+//! through the sRGB transfer function (IEC 61966-2-1, `util::colour::srgb_decode`), as both formats
+//! store colour, by a 256-entry table of it; 16-bit codes through the function itself. It is sampled bilinearly at texel
 //! centres (texel (i, j) covers [i, i+1) × [j, j+1) of the image in pixels), with the coordinate wrapped
 //! (repeat, the default of MTL and glTF), mirrored or clamped per axis. Texture coordinates follow OBJ and
 //! glTF differently: OBJ's v runs up the image (row 0 at v = 1), glTF's down (row 0 at v = 0); the
@@ -11,6 +11,8 @@
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
+
+use crate::util::colour::srgb_decode;
 
 /// How a coordinate outside 0..1 is brought back in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,15 +42,6 @@ pub struct Texture {
     pub scale: Vec2,
 }
 
-/// sRGB code value (0..=1) to linear, the IEC 61966-2-1 formula.
-pub fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 /// A decoded image: width, height and its linear RGB texels, shared by the textures that use it.
 pub type Decoded = (usize, usize, Arc<Vec<[f32; 3]>>);
 
@@ -73,11 +66,11 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
         | image::DynamicImage::ImageLumaA16(_) => image
             .to_rgb16()
             .pixels()
-            .map(|p| p.0.map(|c| srgb_to_linear(f32::from(c) / 65535.0)))
+            .map(|p| p.0.map(|c| srgb_decode(f32::from(c) / 65535.0)))
             .collect(),
         _ => {
             let table: Vec<f32> = (0..=255u8)
-                .map(|c| srgb_to_linear(f32::from(c) / 255.0))
+                .map(|c| srgb_decode(f32::from(c) / 255.0))
                 .collect();
             image
                 .to_rgb8()
@@ -169,9 +162,9 @@ mod tests {
 
     #[test]
     fn srgb_codes_decode_to_the_formula() {
-        assert_eq!(srgb_to_linear(0.0), 0.0);
-        assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-6);
+        assert_eq!(srgb_decode(0.0), 0.0);
+        assert!((srgb_decode(1.0) - 1.0).abs() < 1e-6);
         // Code 128: 0.21586 (IEC 61966-2-1).
-        assert!((srgb_to_linear(128.0 / 255.0) - 0.215861).abs() < 1e-5);
+        assert!((srgb_decode(128.0 / 255.0) - 0.215861).abs() < 1e-5);
     }
 }

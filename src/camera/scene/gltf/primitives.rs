@@ -29,8 +29,6 @@ impl Walk<'_, '_> {
             ));
             return Ok(());
         }
-        let buffers = self.buffers;
-        let reader = p.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
         let float = &[DataType::F32][..];
         let accessor = p
             .get(&::gltf::Semantic::Positions)
@@ -40,11 +38,12 @@ impl Walk<'_, '_> {
             dimensions: Dimensions::Vec3,
             types: float,
         };
-        let n = check_accessor(&accessor, &expect, buffers)?;
+        let n = check_accessor(&accessor, &expect, self.buffers)?;
         if n == 0 {
             return Ok(());
         }
-        let positions: Vec<Vec3> = reader
+        let positions: Vec<Vec3> = self
+            .reader(p)
             .read_positions()
             .ok_or("POSITION unreadable")?
             .map(Vec3::from)
