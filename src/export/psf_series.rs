@@ -15,7 +15,7 @@ use crate::eye::resources::FrameState;
 use crate::io::atomic::write_atomic;
 use crate::io::exr::{PsfHeader, psf_exr_bytes};
 use crate::io::png::{log_preview, png_grey16, png_rgb8};
-use crate::psf::wide_maps::WideImageMap;
+use crate::psf::wide_maps::{NearBinning, WideImageMap};
 use crate::psf::{Psf, insert_optics};
 use crate::schedule::Simulation;
 
@@ -55,6 +55,10 @@ pub(crate) fn psf_header(psf: &Psf, state: &FrameState, frame: u64, seed: u64) -
 /// Side of the wide PSF image: 2·128 + 1 pixels over ±`optics.wide_field_deg` (0.47° at 60°; 1.6 MB).
 pub const WIDE_SIDE: usize = 257;
 
+/// The wide image's maps, made once per run: the profile's ([`WideImageMap`]) and the near field's
+/// ([`NearBinning`]).
+pub type WideMaps = (WideImageMap, NearBinning);
+
 /// The wide PSF of this frame (`psf_wide_NNNN.exr`): an azimuthal equidistant image of ±`field_deg` on
 /// [`WIDE_SIDE`]² pixels, channels R, G, B the whole composite PSF (the near field tapered, weighted by
 /// its share and binned into the centre, plus the wide part) and `wide.R`, `wide.G`, `wide.B` the wide
@@ -66,29 +70,24 @@ fn wide_planes(
     sim: &Simulation,
     header: &PsfHeader,
     field_deg: f64,
-    map: &mut Option<WideImageMap>,
+    maps: &mut Option<WideMaps>,
 ) -> Option<(PsfHeader, [Vec<f32>; 6])> {
     let psf = sim.world.resource::<Psf>();
     let wide = sim.world.resource::<crate::psf::WidePsf>();
     let model = wide.model.as_ref()?;
     let side = WIDE_SIDE;
     let dpp = field_deg / (side / 2) as f64;
-    // The image's linear map from the profile, made at the first frame.
-    let map = map.get_or_insert_with(|| WideImageMap::new(&model.axis, side, dpp));
+    // The image's linear map from the profile and the near field's binning, made at the first frame.
+    let (map, near) = maps.get_or_insert_with(|| {
+        (
+            WideImageMap::new(&model.axis, side, dpp),
+            NearBinning::new(psf.n, psf.degrees_per_pixel, model.taper_deg, side, dpp),
+        )
+    });
     let only = map.apply(&wide.frame);
     let mut whole = only.clone();
     for (c, plane) in whole.iter_mut().enumerate() {
-        let near =
-            crate::psf::radial::tapered(&psf.rgb[c], psf.n, psf.degrees_per_pixel, model.taper_deg);
-        crate::psf::wide_maps::bin_near(
-            &near,
-            psf.n,
-            psf.degrees_per_pixel,
-            wide.frame.near_weight(c),
-            plane,
-            side,
-            dpp,
-        );
+        near.add(&psf.rgb[c], wide.frame.near_weight(c), plane);
     }
     let mut header = header.clone();
     header.degrees_per_pixel = dpp;
@@ -122,14 +121,14 @@ fn wide_exr_bytes(
 
 /// Copies what frame `frame`'s PSF files need out of `sim` (after its step) and returns the job that
 /// encodes and writes them to `paths`: psf_NNNN.exr and .png, psf_wide_NNNN.exr, aperture_NNNN.png.
-/// `wide_map` keeps the wide image's map between frames.
+/// `wide_maps` keeps the wide image's maps between frames.
 pub fn psf_files(
     sim: &Simulation,
     config: &Config,
     psf_options: PsfOptions,
     paths: &FramePaths,
     (frame, state): (u64, &FrameState),
-    wide_map: &mut Option<WideImageMap>,
+    wide_maps: &mut Option<WideMaps>,
 ) -> WriteJob<'static> {
     // Copied here, encoded and written on the writer thread.
     let psf = sim.world.resource::<Psf>();
@@ -143,7 +142,7 @@ pub fn psf_files(
     let wide = paths
         .wide
         .as_ref()
-        .and_then(|_| wide_planes(sim, &header, config.optics.wide_field_deg, wide_map));
+        .and_then(|_| wide_planes(sim, &header, config.optics.wide_field_deg, wide_maps));
     let aperture = paths.aperture.as_ref().map(|_| {
         sim.world
             .resource::<crate::aperture::ApertureGrid>()
@@ -214,7 +213,7 @@ pub fn psf_series(
         aperture: psf_options.save_aperture,
         wide,
     };
-    let mut wide_map = None;
+    let mut wide_maps = None;
     let log = run_frames(
         &mut sim,
         frames,
@@ -229,7 +228,7 @@ pub fn psf_series(
                 psf_options,
                 paths,
                 (frame, state),
-                &mut wide_map,
+                &mut wide_maps,
             ))
         },
     )?;

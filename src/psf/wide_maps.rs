@@ -1,7 +1,7 @@
 //! The wide part made visible: the composite PSF's azimuthal profile (for the calibration against CIE
 //! 180) and the wide PSF image that `eyeglare psf` writes (psf_wide_NNNN.exr).
 
-use crate::psf::radial::{LogAxis, azimuthal_density, tapered};
+use crate::psf::radial::{LogAxis, azimuthal_density, taper, tapered};
 use crate::psf::wide::{WideFrame, WideModel};
 
 /// The composite PSF's azimuthal mean in channel `c` on the model's axis, sr⁻¹: the tapered near field
@@ -138,30 +138,62 @@ impl WideImageMap {
     }
 }
 
-/// Adds the centred N × N plane `near` (sample spacing `near_deg` degrees, values as light per sample),
-/// times `weight`, into the equidistant `side` × `side` plane `out` of `deg_per_px`: each sample's light
-/// goes to the pixel its centre falls in.
-pub fn bin_near(
-    near: &[f32],
-    n: usize,
-    near_deg: f64,
-    weight: f64,
-    out: &mut [f32],
-    side: usize,
-    deg_per_px: f64,
-) {
-    let (cn, cs) = ((n / 2) as f64, (side / 2) as f64);
-    for (i, &v) in near.iter().enumerate() {
-        if v == 0.0 {
-            continue;
-        }
-        let (y, x) = ((i / n) as f64 - cn, (i % n) as f64 - cn);
-        let (px, py) = (
-            (cs + x * near_deg / deg_per_px).round(),
-            (cs + y * near_deg / deg_per_px).round(),
-        );
-        if px >= 0.0 && py >= 0.0 && (px as usize) < side && (py as usize) < side {
-            out[py as usize * side + px as usize] += (f64::from(v) * weight) as f32;
+/// The near field's part of the wide image, made once per run: for each sample of the centred N × N
+/// near plane (spacing `near_deg` degrees) its taper weight τ, as [`tapered`] weighs it, and the wide
+/// image pixel its centre falls in (none beyond the image). A frame then costs a multiply per sample
+/// instead of a square root and a cosine for the taper and two roundings for the pixel.
+pub struct NearBinning {
+    /// τ per near sample.
+    taper: Vec<f32>,
+    /// The wide pixel per near sample, `u32::MAX` outside the image.
+    pixel: Vec<u32>,
+}
+
+impl NearBinning {
+    /// The binning of an `n` × `n` near plane of `near_deg` tapered over `taper_deg` into a `side`²
+    /// image of `deg_per_px`.
+    pub fn new(
+        n: usize,
+        near_deg: f64,
+        taper_deg: (f64, f64),
+        side: usize,
+        deg_per_px: f64,
+    ) -> Self {
+        let (cn, cs) = ((n / 2) as f64, (side / 2) as f64);
+        let (taper, pixel) = (0..n * n)
+            .map(|i| {
+                let (y, x) = ((i / n) as f64 - cn, (i % n) as f64 - cn);
+                let d = (y.powi(2) + x.powi(2)).sqrt() * near_deg;
+                let (px, py) = (
+                    (cs + x * near_deg / deg_per_px).round(),
+                    (cs + y * near_deg / deg_per_px).round(),
+                );
+                let inside = px >= 0.0 && py >= 0.0 && (px as usize) < side && (py as usize) < side;
+                let pixel = if inside {
+                    py as u32 * side as u32 + px as u32
+                } else {
+                    u32::MAX
+                };
+                (taper(d, taper_deg) as f32, pixel)
+            })
+            .unzip();
+        Self { taper, pixel }
+    }
+
+    /// Adds the near `plane` × τ, scaled to sum `weight` (as [`tapered`] scales it to 1, then times
+    /// `weight`), into the wide image `out`: each sample's light to the pixel its centre falls in.
+    pub fn add(&self, plane: &[f32], weight: f64, out: &mut [f32]) {
+        let sum: f64 = plane
+            .iter()
+            .zip(&self.taper)
+            .map(|(&v, &t)| f64::from(v * t))
+            .sum();
+        let inv = if sum > 0.0 { (1.0 / sum) as f32 } else { 1.0 };
+        for ((&v, &t), &p) in plane.iter().zip(&self.taper).zip(&self.pixel) {
+            let v = v * t * inv;
+            if v != 0.0 && p != u32::MAX {
+                out[p as usize] += (f64::from(v) * weight) as f32;
+            }
         }
     }
 }
