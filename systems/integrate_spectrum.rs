@@ -20,7 +20,8 @@ use crate::aperture::ApertureGrid;
 use crate::aperture::field::{max_phase_step, phase_coefficient, write_field};
 use crate::config::{Chromatic, ImageMode};
 use crate::eye::resources::Warnings;
-use crate::psf::{BandLane, Optics, Psf, PsfPlans, mono_psf, normalise_luminance};
+use crate::psf::fft2::transpose_parallel;
+use crate::psf::{BandLane, Optics, Psf, PsfPlans, normalise_luminance, scale_to_unit_sum};
 use crate::spectral::lca::{BAND_RIM_SPAN_RAD, Band, plan_bands};
 
 /// The colour PSF of this frame.
@@ -162,10 +163,21 @@ fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [
         }
     }
     lane.scaled.finish_bands(rgb, luminance);
+    // The bands were summed transposed (see `one_band`); each plane is turned back once, through the band
+    // PSF's plane (free now) and a swap of the two buffers.
+    for plane in rgb.iter_mut() {
+        transpose_parallel(plane, &mut lane.band_mono, lane.fft.n);
+        std::mem::swap(plane, &mut lane.band_mono);
+    }
 }
 
 /// Band `band`'s field transformed in `lane`, rescaled to its samples and added to the XYZ planes `out`
 /// (the lane's own where `None`); returns the luminance it added.
+///
+/// The band's PSF is kept transposed (`Fft2::power_centred_transposed`, which skips the FFT's strided
+/// last transpose): the rescale maps both axes alike (one `AxisMap` per wavelength, centred on N/2) and
+/// its gains are sums that do not depend on the axes' order, so the XYZ planes hold the transpose of the
+/// colour PSF, and `banded` turns them back once per frame instead of once per band.
 fn one_band(
     grid: &ApertureGrid,
     band: &Band,
@@ -182,12 +194,8 @@ fn one_band(
         xyz,
     } = lane;
     let g = grid.geometry;
-    let n = g.n;
     let [r0, r1, ..] = grid.bbox;
-    // Rows outside the box stay untouched (mono_psf never reads them); the box's are rebuilt.
-    work[r0 * n..r1 * n]
-        .par_chunks_mut(n)
-        .for_each(|row| row.fill(Default::default()));
+    // Rows outside the box stay untouched (the transform never reads them); the box's are rewritten whole.
     write_field(
         &g,
         &grid.transmission,
@@ -197,7 +205,8 @@ fn one_band(
         phase_y,
         work,
     );
-    mono_psf(fft, work, (r0, r1), band_mono);
+    let total = fft.power_centred_transposed(work, (r0, r1), band_mono);
+    scale_to_unit_sum(band_mono, total);
     scaled.accumulate_band(band.samples.clone(), band_mono, out.unwrap_or(xyz))
 }
 

@@ -22,7 +22,8 @@ pub fn phase_coefficient(defocus_d: f64, wavelength_nm: f64, rim: Option<(f64, f
 
 /// Writes the field P = t·exp(i a r²) into `out` from the transmission `t`, separably: exp(i a (x² + y²)) =
 /// exp(i a x²)·exp(i a y²), with the per-column and per-row factors in `ex` and `ey` (length N each).
-/// Only rows and columns inside `bbox` are written; `out` must be zero elsewhere.
+/// The rows inside `bbox` are written whole (zero outside its columns); `out` must be zero in the other
+/// rows.
 pub fn write_field(
     grid: &GridGeometry,
     t: &[f32],
@@ -47,6 +48,8 @@ pub fn write_field(
         .zip(t[bbox[0] * n..bbox[1] * n].par_chunks(n))
         .zip(&ey[bbox[0]..bbox[1]])
         .for_each(|((out_row, t_row), &row_phase)| {
+            out_row[..bbox[2]].fill(Complex32::new(0.0, 0.0));
+            out_row[bbox[3]..].fill(Complex32::new(0.0, 0.0));
             for c in bbox[2]..bbox[3] {
                 out_row[c] = ex[c] * row_phase * t_row[c];
             }

@@ -130,6 +130,46 @@ impl Fft2 {
     }
 }
 
+impl Fft2 {
+    /// [`Fft2::power_centred`] transposed: `power` gets row (l + N/2) mod N, column (k + N/2) mod N =
+    /// |F[k, l]|², i.e. the centred power spectrum's transpose, with the same sum. It skips the strided
+    /// last transpose (each output row is one contiguous row of the transposed spectrum, shifted), so a
+    /// caller whose next step is the same map on both axes (the scaled chromatic rescale) can work on the
+    /// transpose and turn it back once per frame.
+    pub fn power_centred_transposed(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        power: &mut [f32],
+    ) -> f64 {
+        self.transform_transposed(data, live);
+        let n = self.n;
+        let h = n / 2;
+        let t = &self.transposed;
+        power
+            .par_chunks_mut(TILE * n)
+            .zip(self.row_power.par_chunks_mut(TILE))
+            .enumerate()
+            .for_each(|(block, (rows, sums))| {
+                for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
+                    let l = (block * TILE + dr + n - h) % n;
+                    let src = &t[l * n..(l + 1) * n];
+                    // Columns c < h hold k = c + N − h, columns c ≥ h hold k = c − h.
+                    for (o, v) in out[..h].iter_mut().zip(&src[n - h..]) {
+                        *o = v.norm_sqr();
+                    }
+                    for (o, v) in out[h..].iter_mut().zip(&src[..n - h]) {
+                        *o = v.norm_sqr();
+                    }
+                }
+                for (sum, out) in sums.iter_mut().zip(rows.chunks_exact(n)) {
+                    *sum = crate::util::sums::sum_f64(out);
+                }
+            });
+        self.row_power.iter().sum()
+    }
+}
+
 /// `dst` = `src`ᵀ for N × N row-major planes, in parallel blocks of [`TILE`] output rows.
 pub fn transpose_parallel<T: Copy + Default + Send + Sync>(src: &[T], dst: &mut [T], n: usize) {
     assert!(
@@ -143,6 +183,11 @@ pub fn transpose_parallel<T: Copy + Default + Send + Sync>(src: &[T], dst: &mut 
 
 /// Rows j0 … j0 + rows.len()/N of `src`ᵀ into `rows`, in square tiles of [`TILE`]. Source rows outside
 /// `live` are taken as zero (not read).
+///
+/// Each tile is first copied into a local block, one contiguous run of [`TILE`] per source row, then
+/// written out one contiguous run per output row. Reading the tile's column straight from the source
+/// instead would touch [`TILE`] rows N samples apart, which for N a power of two fall in one cache set
+/// and evict each other (the direct loop was 2× slower at 512²).
 fn transpose_block<T: Copy + Default>(
     src: &[T],
     rows: &mut [T],
@@ -151,16 +196,23 @@ fn transpose_block<T: Copy + Default>(
     live: (usize, usize),
 ) {
     let (r0, r1) = live;
+    let height = rows.len() / n;
     for out in rows.chunks_exact_mut(n) {
         out[..r0].fill(T::default());
         out[r1..].fill(T::default());
     }
+    let mut block = [[T::default(); TILE]; TILE];
     for i0 in (r0..r1).step_by(TILE) {
         let i1 = (i0 + TILE).min(r1);
+        for (line, i) in block.iter_mut().zip(i0..i1) {
+            // An element loop: `copy_from_slice` calls memmove for these short runs.
+            for (d, &v) in line[..height].iter_mut().zip(&src[i * n + j0..]) {
+                *d = v;
+            }
+        }
         for (dj, out) in rows.chunks_exact_mut(n).enumerate() {
-            let j = j0 + dj;
-            for (o, i) in out[i0..i1].iter_mut().zip(i0..i1) {
-                *o = src[i * n + j];
+            for (o, line) in out[i0..i1].iter_mut().zip(&block) {
+                *o = line[dj];
             }
         }
     }
@@ -235,6 +287,34 @@ mod tests {
             assert!(
                 (total - expected).abs() <= 1e-9 * expected,
                 "n {n}: {total} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_transposed_power_is_the_transpose_of_the_centred_power() {
+        for n in [8, 18, 33] {
+            let mut power = vec![0f32; n * n];
+            let total = Fft2::new(n).power_centred(&mut field(n), (0, n), &mut power);
+            let mut transposed = vec![0f32; n * n];
+            let total_t =
+                Fft2::new(n).power_centred_transposed(&mut field(n), (2, n - 1), &mut transposed);
+            let mut cut = field(n);
+            for (i, v) in cut.iter_mut().enumerate() {
+                if !(2..n - 1).contains(&(i / n)) {
+                    *v = Complex32::new(0.0, 0.0);
+                }
+            }
+            let total_cut = Fft2::new(n).power_centred(&mut cut, (0, n), &mut power);
+            for r in 0..n {
+                for c in 0..n {
+                    assert_eq!(transposed[c * n + r], power[r * n + c], "n {n}, ({r}, {c})");
+                }
+            }
+            assert!(total > total_cut, "n {n}: the cut rows carried power");
+            assert!(
+                (total_t - total_cut).abs() <= 1e-9 * total_cut,
+                "n {n}: {total_t} vs {total_cut}"
             );
         }
     }
