@@ -161,6 +161,11 @@ impl RowGather for Avx512 {
     }
 }
 
+/// Eight outputs at a time. Where the sources of eight consecutive outputs lie in a window of 16
+/// samples from the first one's index (scales up to 15/7 ≈ 2, every visible wavelength against any
+/// visible reference), two 8-wide loads, two in-register permutes per source and a blend pick them: on
+/// the AMD Zen cores of this project's machines a memory gather costs several times that. Other blocks
+/// take the gathers. Both pick the same samples, so the bits are the portable loop's.
 impl RowGather for Avx2 {
     #[inline(always)]
     fn gather_accumulate(
@@ -181,7 +186,9 @@ impl RowGather for Avx2 {
         );
         let body = len / 8 * 8;
         // SAFETY: AVX2 is present (`self` exists); the loads and stores stay below `body` ≤ len of
-        // each slice, and the gathers read blend[j] and blend[j + 1] with j + 1 < blend.len() (checked).
+        // each slice; the window loads read blend[base .. base + 16], checked against blend.len(), and
+        // the permutes only select lanes of the loaded windows; the gathers read blend[j] and
+        // blend[j + 1] with j + 1 < blend.len() (checked).
         unsafe {
             let (wx, wy, wz) = (
                 _mm256_set1_ps(w[0]),
@@ -189,10 +196,32 @@ impl RowGather for Avx2 {
                 _mm256_set1_ps(w[2]),
             );
             let b = blend.as_ptr();
+            let (one, seven) = (_mm256_set1_epi32(1), _mm256_set1_epi32(7));
             for o in (0..body).step_by(8) {
                 let j = _mm256_loadu_si256(index.as_ptr().add(o).cast());
-                let b0 = _mm256_i32gather_ps::<4>(b, j);
-                let b1 = _mm256_i32gather_ps::<4>(b.add(1), j);
+                let (base, last) = (index[o] as usize, index[o + 7] as usize);
+                let (b0, b1) = if last >= base && last + 1 - base <= 15 && base + 16 <= blend.len()
+                {
+                    let low = _mm256_loadu_ps(b.add(base));
+                    let high = _mm256_loadu_ps(b.add(base + 8));
+                    let pick = |rel: __m256i| {
+                        // Lanes 0–7 of the window from `low`, 8–15 from `high` (the permute reads
+                        // the index's low three bits).
+                        let upper = _mm256_castsi256_ps(_mm256_cmpgt_epi32(rel, seven));
+                        _mm256_blendv_ps(
+                            _mm256_permutevar8x32_ps(low, rel),
+                            _mm256_permutevar8x32_ps(high, rel),
+                            upper,
+                        )
+                    };
+                    let rel = _mm256_sub_epi32(j, _mm256_set1_epi32(base as i32));
+                    (pick(rel), pick(_mm256_add_epi32(rel, one)))
+                } else {
+                    (
+                        _mm256_i32gather_ps::<4>(b, j),
+                        _mm256_i32gather_ps::<4>(b.add(1), j),
+                    )
+                };
                 let f = _mm256_loadu_ps(frac.as_ptr().add(o));
                 let v = _mm256_add_ps(b0, _mm256_mul_ps(f, _mm256_sub_ps(b1, b0)));
                 for (row, wc) in [(&mut *xs, wx), (&mut *ys, wy), (&mut *zs, wz)] {
