@@ -74,16 +74,14 @@ pub fn resample_psf_into(
 }
 
 /// [`resample_psf_into`] for the three channels at once, in parallel, with the tables made once: PSF rows
-/// in parallel along rows, then kernel rows in parallel along columns, each kernel row gathering its PSF
-/// rows through the inverted weights in the same (increasing) order the serial pass adds them, so the bits
+/// in parallel along rows, then kernel rows in parallel along columns, each kernel column (row) gathering
+/// its PSF columns (rows) through the inverted weights in the same (increasing) order the serial pass adds them, so the bits
 /// are those of [`resample_psf_into`] whatever the thread count. Allocates nothing.
 pub struct KernelResampler {
     /// PSF side N.
     pub n: usize,
     /// Kernel side k = 2r + 1.
     pub k: usize,
-    /// Per PSF index, the first kernel index it covers and its weights ([`overlap_weights`]).
-    weights: Vec<(usize, Vec<f32>)>,
     /// Per kernel index, the PSF indices that cover it with their weights, in increasing PSF index.
     inverse: Vec<Vec<(u32, f32)>>,
     /// Per channel, the row pass's N × k result.
@@ -105,7 +103,6 @@ impl KernelResampler {
         Self {
             n,
             k,
-            weights,
             inverse,
             tmp: [plane(), plane(), plane()],
         }
@@ -114,21 +111,24 @@ impl KernelResampler {
     /// The three PSF planes (N × N) into the three kernels (k × k), not normalised.
     pub fn resample(&mut self, psf: [&[f32]; 3], kernels: [&mut [f32]; 3]) {
         let (n, k) = (self.n, self.k);
-        let (weights, inverse) = (&self.weights, &self.inverse);
+        let inverse = &self.inverse;
         self.tmp
             .par_iter_mut()
             .zip(psf)
             .zip(kernels)
             .for_each(|((tmp, psf), kernel)| {
-                // Along rows: PSF columns → kernel columns.
+                // Along rows: PSF columns → kernel columns, each kernel column summing its PSF
+                // columns through the inverted weights, in the serial pass's increasing order (so the
+                // same bits), as one short contiguous run instead of a scatter from every PSF sample.
                 tmp.par_chunks_mut(k)
                     .zip(psf.par_chunks(n))
                     .for_each(|(out, row)| {
-                        out.fill(0.0);
-                        for (s, (j0, w)) in row.iter().zip(weights) {
-                            for (t, &wt) in w.iter().enumerate() {
-                                out[j0 + t] += s * wt;
+                        for (o, sources) in out.iter_mut().zip(inverse) {
+                            let mut acc = 0.0f32;
+                            for &(i, wt) in sources {
+                                acc += row[i as usize] * wt;
                             }
+                            *o = acc;
                         }
                     });
                 // Along columns: PSF rows → kernel rows.
