@@ -16,7 +16,8 @@
 use bevy_ecs::prelude::*;
 
 use crate::glare::composite::{
-    Composite, SourceFrame, brightness_gain, crop_and_restore, normalise_kernels, split_bright,
+    Composite, SourceFrame, brightness_gain, crop_and_restore, is_bright, normalise_kernels,
+    split_bright,
 };
 use crate::psf::{Psf, WidePsf};
 
@@ -79,26 +80,32 @@ pub fn convolve_glare(
         fw == w + 2 * m && fh == h + 2 * m,
         "source {fw}x{fh} does not match frame {w}x{h} + margin {m}"
     );
-    // Split: pixels above the threshold are convolved, the rest pass through.
-    split_bright(src, glare.threshold_cd_m2 as f32, bright);
+    // Split: pixels above the threshold are convolved, the rest pass through. With a wide part the
+    // split also sums the bright planes' blocks into its first level, in the same pass.
+    let threshold = glare.threshold_cd_m2 as f32;
+    let mut wide = wide.as_mut().zip(wide_frame);
     let [b0, b1, b2] = bright;
+    match &mut wide {
+        Some((levels, _)) => {
+            let keep = |p: &[f32; 3]| is_bright(p, threshold);
+            levels.split(&src.rgb, fw, keep, [&mut *b0, &mut *b1, &mut *b2]);
+        }
+        None => split_bright(src, threshold, [&mut *b0, &mut *b1, &mut *b2]),
+    }
     let [o0, o1, o2] = convolved;
     let [k0, k1, k2] = kernels;
     convolver.convolve([b0, b1, b2], [k0, k1, k2], k, [o0, o1, o2]);
-    let levels = match (wide.as_mut(), wide_frame) {
-        (Some(levels), Some(frame)) => {
-            let [d0, d1, d2, _] = &frame.density;
-            levels.convolve([d0, d1, d2], [b0, b1, b2], fw);
-            Some(&*levels)
-        }
-        _ => None,
-    };
+    let levels = wide.map(|(levels, frame)| {
+        let [d0, d1, d2, _] = &frame.density;
+        levels.convolve([d0, d1, d2]);
+        &*levels
+    });
     // Crop the margin; add back what passed through (the source minus its bright part).
     if *closed {
         output.rgb.fill([0.0; 3]);
         return;
     }
-    crop_and_restore(src, [b0, b1, b2], [o0, o1, o2], levels, m, output);
+    crop_and_restore(src, threshold, [o0, o1, o2], levels, m, output);
     *gain = brightness_gain(glare.brightness, psf.open_mm2, *reference_mm2);
     if *gain != 1.0 {
         let g = *gain as f32;

@@ -170,6 +170,70 @@ fn a_single_bright_pixel_becomes_the_resampled_psf() {
 }
 
 #[test]
+fn pixels_below_the_threshold_pass_through_and_the_bright_ones_spread() {
+    // With `glare.threshold_cd_m2`, a frame is its dim pixels unchanged plus the convolution of its
+    // bright ones: by linearity, the same frame with only the bright pixels at threshold 0, plus the
+    // dim ones.
+    let (n, w, h) = (64, 80, 60);
+    let psf = gaussian_psf(n, 3.0);
+    let thresholded = GlareConfig {
+        threshold_cd_m2: 100.0,
+        ..GlareConfig::default()
+    };
+    let mut world = composite_world(w, h, &psf, n, false, &thresholded);
+    let mut bright_only = composite_world(w, h, &psf, n, false, &GlareConfig::default());
+    let mut dim = vec![[0f32; 3]; w * h];
+    let mut s = 11u64;
+    for p in dim.iter_mut() {
+        // Each channel below 60 cd/m², so every luminance is below the threshold.
+        *p = [lcg(&mut s) * 60.0, lcg(&mut s) * 60.0, lcg(&mut s) * 60.0];
+    }
+    let lights = [
+        (30usize, 25usize, [2e4f32, 1e4, 5e3]),
+        (61, 40, [300.0, 250.0, 200.0]),
+    ];
+    {
+        let mut src = world.resource_mut::<SourceFrame>();
+        src.image.rgb.copy_from_slice(&dim);
+        let mut only = bright_only.resource_mut::<SourceFrame>();
+        for &(x, y, v) in &lights {
+            src.image.rgb[y * w + x] = v;
+            only.image.rgb[y * w + x] = v;
+        }
+    }
+    run_composite(&mut world);
+    run_composite(&mut bright_only);
+    let (out, spread) = (
+        &world.resource::<Composite>().output,
+        &bright_only.resource::<Composite>().output,
+    );
+    let mut max_err = 0f32;
+    for i in 0..w * h {
+        let passed = if lights.iter().any(|&(x, y, _)| y * w + x == i) {
+            [0.0; 3]
+        } else {
+            dim[i]
+        };
+        for c in 0..3 {
+            max_err = max_err.max((out.rgb[i][c] - (spread.rgb[i][c] + passed[c])).abs());
+        }
+    }
+    // The f32 transforms' rounding, about 1e-7 of the brightest pixel.
+    assert!(
+        max_err < 1e-2,
+        "max deviation from the split frame: {max_err}"
+    );
+    // The lights did spread: a neighbour of the first one is well above its dim value.
+    let i = 25 * w + 31;
+    assert!(
+        out.rgb[i][0] > dim[i][0] + 100.0,
+        "{:?} vs {:?}",
+        out.rgb[i],
+        dim[i]
+    );
+}
+
+#[test]
 fn energy_is_conserved_and_nothing_wraps() {
     let n = 64;
     let psf = gaussian_psf(n, 3.0);

@@ -34,6 +34,68 @@ pub fn downsample(
     }
 }
 
+/// Splits the fw-wide AoS frame `src` into the three planes `bright` (a pixel's channels where
+/// `keep(pixel)`, else 0) and sums their f × f blocks into `dst` as [`downsample`] does, in one pass:
+/// each coarse row splits its f image rows and adds them to its row of `scratch` while they are in
+/// cache, in [`downsample`]'s order, so `dst` has its bits without reading the planes again.
+#[allow(clippy::too_many_arguments)]
+pub fn split_downsample(
+    src: &[[f32; 3]],
+    fw: usize,
+    f: usize,
+    keep: impl Fn(&[f32; 3]) -> bool + Sync,
+    bright: [&mut [f32]; 3],
+    dst: &mut [Vec<f32>; 3],
+    cw: usize,
+    scratch: &mut [Vec<f32>; 3],
+) {
+    let [b0, b1, b2] = bright;
+    let [d0, d1, d2] = dst;
+    let [s0, s1, s2] = scratch;
+    let band = f * fw;
+    src.par_chunks(band)
+        .zip(b0.par_chunks_mut(band))
+        .zip(b1.par_chunks_mut(band))
+        .zip(b2.par_chunks_mut(band))
+        .zip(d0.par_chunks_mut(cw))
+        .zip(d1.par_chunks_mut(cw))
+        .zip(d2.par_chunks_mut(cw))
+        .zip(s0.par_chunks_mut(fw))
+        .zip(s1.par_chunks_mut(fw))
+        .zip(s2.par_chunks_mut(fw))
+        .for_each(
+            |(((((((((src, b0), b1), b2), d0), d1), d2), a0), a1), a2)| {
+                for a in [&mut *a0, &mut *a1, &mut *a2] {
+                    a.fill(0.0);
+                }
+                for (y, p) in src.chunks(fw).enumerate() {
+                    let rows = y * fw..(y + 1) * fw;
+                    let (r0, r1, r2) =
+                        (&mut b0[rows.clone()], &mut b1[rows.clone()], &mut b2[rows]);
+                    for (((p, r), g), b) in p
+                        .iter()
+                        .zip(r0.iter_mut())
+                        .zip(r1.iter_mut())
+                        .zip(r2.iter_mut())
+                    {
+                        let k = if keep(p) { 1.0 } else { 0.0 };
+                        (*r, *g, *b) = (p[0] * k, p[1] * k, p[2] * k);
+                    }
+                    for (a, row) in [(&mut *a0, &*r0), (&mut *a1, &*r1), (&mut *a2, &*r2)] {
+                        for (a, v) in a.iter_mut().zip(row) {
+                            *a += v;
+                        }
+                    }
+                }
+                for (out, acc) in [(d0, &*a0), (d1, &*a1), (d2, &*a2)] {
+                    for (o, block) in out.iter_mut().zip(acc.chunks(f)) {
+                        *o = block.iter().sum::<f32>();
+                    }
+                }
+            },
+        );
+}
+
 /// The two coarse samples around image position `p` (coarse centres at f·(i + ½)) on an axis of `n`
 /// coarse samples, and the weight of the second; clamped at the edges.
 pub fn bilinear_at(p: usize, n: usize, f: usize) -> (usize, usize, f32) {
@@ -74,4 +136,49 @@ pub fn upsample_add(
                 }
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fused_split_has_the_bits_of_the_split_then_the_block_sums() {
+        // Sides off the block size, so that the last coarse row and column are partial.
+        let (fw, fh, f) = (37usize, 23usize, 4usize);
+        let (cw, ch) = (fw.div_ceil(f), fh.div_ceil(f));
+        let mut s = 7u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let src: Vec<[f32; 3]> = (0..fw * fh).map(|_| [next(), next(), next()]).collect();
+        let keep = |p: &[f32; 3]| p[0] + p[1] > 0.8;
+        // The two passes.
+        let split: [Vec<f32>; 3] = std::array::from_fn(|c| {
+            src.iter()
+                .map(|p| if keep(p) { p[c] } else { 0.0 })
+                .collect()
+        });
+        let plane = |len: usize| [vec![0f32; len], vec![0f32; len], vec![0f32; len]];
+        let (mut two, mut rows) = (plane(cw * ch), plane(ch * fw));
+        downsample(
+            [&split[0], &split[1], &split[2]],
+            fw,
+            f,
+            &mut two,
+            (cw, ch),
+            &mut rows,
+        );
+        // The fused pass.
+        let (mut bright, mut fused, mut rows) = (plane(fw * fh), plane(cw * ch), plane(ch * fw));
+        let [b0, b1, b2] = &mut bright;
+        split_downsample(&src, fw, f, keep, [b0, b1, b2], &mut fused, cw, &mut rows);
+        let bits = |v: &[Vec<f32>; 3]| v.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&bright), bits(&split), "bright planes");
+        assert_eq!(bits(&fused), bits(&two), "block sums");
+        assert!(split[0].contains(&0.0) && split[0].iter().any(|&v| v > 0.0));
+    }
 }

@@ -219,7 +219,7 @@ pub fn normalise_kernels(kernels: &mut [Vec<f32>; 3]) {
 
 /// Splits the source: pixels whose luminance is above `threshold` (all pixels when it is 0) go into the
 /// three `bright` planes, the others as zero there. Rows in parallel.
-pub fn split_bright(src: &HdrImage, threshold: f32, bright: &mut [Vec<f32>; 3]) {
+pub fn split_bright(src: &HdrImage, threshold: f32, bright: [&mut [f32]; 3]) {
     let fw = src.width;
     let [b0, b1, b2] = bright;
     src.rgb
@@ -234,11 +234,16 @@ pub fn split_bright(src: &HdrImage, threshold: f32, bright: &mut [Vec<f32>; 3]) 
                 .zip(b1.iter_mut())
                 .zip(b2.iter_mut())
             {
-                let convolve = threshold <= 0.0 || luminance(glam::Vec3::from(*p)) > threshold;
-                let keep = if convolve { 1.0 } else { 0.0 };
+                let keep = if is_bright(p, threshold) { 1.0 } else { 0.0 };
                 (*r, *g, *b) = (p[0] * keep, p[1] * keep, p[2] * keep);
             }
         });
+}
+
+/// Whether pixel `p` is convolved (its luminance above `threshold`, or any pixel at a threshold ≤ 0).
+#[inline(always)]
+pub fn is_bright(p: &[f32; 3], threshold: f32) -> bool {
+    threshold <= 0.0 || luminance(glam::Vec3::from(*p)) > threshold
 }
 
 /// The output frame: the convolved bright part (plus the wide part from its coarse level, if any) plus
@@ -254,13 +259,12 @@ pub fn split_bright(src: &HdrImage, threshold: f32, bright: &mut [Vec<f32>; 3]) 
 /// 1.0e-3 of the G channel's light (8e-11 of R, 1.3e-6 of B).
 pub fn crop_and_restore(
     src: &HdrImage,
-    bright: [&[f32]; 3],
+    threshold: f32,
     convolved: [&[f32]; 3],
     wide: Option<&WideLevels>,
     m: usize,
     output: &mut HdrImage,
 ) {
-    let [b0, b1, b2] = bright;
     let [o0, o1, o2] = convolved;
     let (w, fw) = (output.width, src.width);
     output
@@ -270,26 +274,34 @@ pub fn crop_and_restore(
         .for_each(|(y, dst)| {
             let i = (y + m) * fw + m;
             let p = &src.rgb[i..i + w];
-            let (b0, b1, b2) = (&b0[i..i + w], &b1[i..i + w], &b2[i..i + w]);
             let (o0, o1, o2) = (&o0[i..i + w], &o1[i..i + w], &o2[i..i + w]);
+            // What passed through, p − bright: split_bright's bright part is p·1 or p·0, so this is
+            // exactly 0 or p. At a threshold ≤ 0 every pixel is convolved and the source is not read.
+            let pass = |x: usize| {
+                if threshold <= 0.0 || is_bright(&p[x], threshold) {
+                    [0.0; 3]
+                } else {
+                    p[x]
+                }
+            };
             match wide.map(|levels| levels.row(y + m)) {
                 None => {
                     for (x, pixel) in dst.iter_mut().enumerate() {
-                        let p = p[x];
+                        let q = pass(x);
                         *pixel = [
-                            (o0[x] + (p[0] - b0[x])).max(0.0),
-                            (o1[x] + (p[1] - b1[x])).max(0.0),
-                            (o2[x] + (p[2] - b2[x])).max(0.0),
+                            (o0[x] + q[0]).max(0.0),
+                            (o1[x] + q[1]).max(0.0),
+                            (o2[x] + q[2]).max(0.0),
                         ];
                     }
                 }
                 Some(row) => {
                     for (x, pixel) in dst.iter_mut().enumerate() {
-                        let (p, v) = (p[x], row.at(x + m));
+                        let (q, v) = (pass(x), row.at(x + m));
                         *pixel = [
-                            (o0[x] + v[0] + (p[0] - b0[x])).max(0.0),
-                            (o1[x] + v[1] + (p[1] - b1[x])).max(0.0),
-                            (o2[x] + v[2] + (p[2] - b2[x])).max(0.0),
+                            (o0[x] + v[0] + q[0]).max(0.0),
+                            (o1[x] + v[1] + q[1]).max(0.0),
+                            (o2[x] + v[2] + q[2]).max(0.0),
                         ];
                     }
                 }

@@ -18,7 +18,7 @@
 
 use rayon::prelude::*;
 
-use crate::glare::blocks::{bilinear_at, downsample, upsample_add};
+use crate::glare::blocks::{bilinear_at, downsample, split_downsample, upsample_add};
 use crate::glare::convolve::{Convolver, FftConvolver};
 use crate::psf::radial::{LogAxis, taper};
 
@@ -257,24 +257,40 @@ impl WideLevels {
         Self { levels }
     }
 
-    /// The wide part's convolution of the fw × fh planes `bright` for the frame's densities (R, G, B on
-    /// the axis), left on level 1's grid (read it with [`WideLevels::row`]). Level 1's image is the
-    /// blocks of `bright`, level 2's the blocks of level 1's; level 2's result is spread onto level 1's
-    /// grid, and the composite spreads the sum onto the image as it writes its output, so the
+    /// Splits the AoS frame `src` (fw wide) into the planes `bright` (a pixel where `keep(pixel)`, else
+    /// 0) and fills level 1's image with their blocks in the same pass
+    /// ([`crate::glare::blocks::split_downsample`]: the rows are summed while they are in cache, so the
+    /// full-resolution planes are not read again). Call before [`WideLevels::convolve`].
+    pub fn split(
+        &mut self,
+        src: &[[f32; 3]],
+        fw: usize,
+        keep: impl Fn(&[f32; 3]) -> bool + Sync,
+        bright: [&mut [f32]; 3],
+    ) {
+        let inner = &mut self.levels[0];
+        split_downsample(
+            src,
+            fw,
+            inner.factor,
+            keep,
+            bright,
+            &mut inner.image,
+            inner.size.0,
+            &mut inner.rows,
+        );
+    }
+
+    /// The wide part's convolution, for the frame's densities (R, G, B on the axis), of the bright
+    /// planes whose blocks [`WideLevels::split`] put on level 1, left on level 1's grid (read it with
+    /// [`WideLevels::row`]). Level 2's image is the blocks of level 1's; level 2's result is spread onto
+    /// level 1's grid, and the composite spreads the sum onto the image as it writes its output, so the
     /// full-resolution planes are read once and written once.
-    pub fn convolve(&mut self, density: [&[f64]; 3], bright: [&[f32]; 3], fw: usize) {
+    pub fn convolve(&mut self, density: [&[f64]; 3]) {
         let (inner, outer) = self.levels.split_at_mut(1);
         let (inner, outer) = (&mut inner[0], &mut outer[0]);
         let ratio = outer.factor / inner.factor;
-        let (iw, ih) = inner.size;
-        downsample(
-            bright,
-            fw,
-            inner.factor,
-            &mut inner.image,
-            (iw, ih),
-            &mut inner.rows,
-        );
+        let iw = inner.size.0;
         {
             let [a, b, c] = &inner.image;
             downsample(
