@@ -1,6 +1,7 @@
 //! Which build runs the chromatic row loops, picked once per plan (as RustFFT's planner picks its
 //! AVX, SSE or scalar algorithms when a plan is made): AVX-512 (sixteen samples per step, picked from a
-//! 32-sample window by a two-source permute), AVX2 (eight per step by a memory gather) or portable Rust.
+//! 32-sample window by a two-source permute), AVX2 (eight per step, picked from a
+//! 16-sample window by two permutes, or by memory gathers where the window is too narrow) or portable Rust.
 //! All give the same bits.
 
 use rayon::prelude::*;
@@ -15,7 +16,7 @@ use crate::spectral::simd::{Avx2, Avx512};
 pub enum RowBackend {
     /// Plain Rust, one sample at a time.
     Portable,
-    /// AVX2 gathers (x86-64 CPUs with AVX2).
+    /// AVX2 window permutes and gathers (x86-64 CPUs with AVX2).
     #[cfg(target_arch = "x86_64")]
     Avx2(Avx2),
     /// AVX-512 F permutes (x86-64 CPUs with AVX-512 F).
