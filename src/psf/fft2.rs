@@ -97,40 +97,9 @@ impl Fft2 {
         live: (usize, usize),
         power: &mut [f32],
     ) -> f64 {
-        self.transform_transposed(data, live);
-        let n = self.n;
-        let h = n / 2;
-        let t = &self.transposed;
-        // Output row (k + h) mod N, column (l + h) mod N holds |F[k, l]|² = |t[l, k]|²; each task fills
-        // TILE output rows in square tiles. Columns c < h take l = c + N − h and columns c ≥ h take
-        // l = c − h: two contiguous runs, no modulo per sample.
-        power
-            .par_chunks_mut(TILE * n)
-            .zip(self.row_power.par_chunks_mut(TILE))
-            .enumerate()
-            .for_each(|(block, (rows, sums))| {
-                let r0 = block * TILE;
-                for (start, end, l_start) in [(0, h, n - h), (h, n, 0)] {
-                    for c0 in (start..end).step_by(TILE) {
-                        let c1 = (c0 + TILE).min(end);
-                        for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
-                            let k = (r0 + dr + n - h) % n;
-                            let l0 = l_start + (c0 - start);
-                            for (o, l) in out[c0..c1].iter_mut().zip(l0..) {
-                                *o = t[l * n + k].norm_sqr();
-                            }
-                        }
-                    }
-                }
-                for (sum, out) in sums.iter_mut().zip(rows.chunks_exact(n)) {
-                    *sum = crate::util::sums::sum_f64(out);
-                }
-            });
-        self.row_power.iter().sum()
+        self.power_into(data, live, power, false)
     }
-}
 
-impl Fft2 {
     /// [`Fft2::power_centred`] transposed: `power` gets row (l + N/2) mod N, column (k + N/2) mod N =
     /// |F[k, l]|², i.e. the centred power spectrum's transpose, with the same sum. It skips the strided
     /// last transpose (each output row is one contiguous row of the transposed spectrum, shifted), so a
@@ -142,17 +111,24 @@ impl Fft2 {
         live: (usize, usize),
         power: &mut [f32],
     ) -> f64 {
+        self.power_into(data, live, power, true)
+    }
+
+    /// The two power spectra: centred, or centred and `transposed`.
+    fn power_into(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        power: &mut [f32],
+        transposed: bool,
+    ) -> f64 {
         self.transform_transposed(data, live);
         let n = self.n;
         let h = n / 2;
-        let t = &self.transposed;
-        power
-            .par_chunks_mut(TILE * n)
-            .zip(self.row_power.par_chunks_mut(TILE))
-            .enumerate()
-            .for_each(|(block, (rows, sums))| {
+        if transposed {
+            return self.fill_power(power, |r0, rows, t| {
                 for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
-                    let l = (block * TILE + dr + n - h) % n;
+                    let l = (r0 + dr + n - h) % n;
                     let src = &t[l * n..(l + 1) * n];
                     // Columns c < h hold k = c + N − h, columns c ≥ h hold k = c − h.
                     for (o, v) in out[..h].iter_mut().zip(&src[n - h..]) {
@@ -162,6 +138,43 @@ impl Fft2 {
                         *o = v.norm_sqr();
                     }
                 }
+            });
+        }
+        // Output row (k + h) mod N, column (l + h) mod N holds |F[k, l]|² = |t[l, k]|²; each task fills
+        // TILE output rows in square tiles. Columns c < h take l = c + N − h and columns c ≥ h take
+        // l = c − h: two contiguous runs, no modulo per sample.
+        self.fill_power(power, |r0, rows, t| {
+            for (start, end, l_start) in [(0, h, n - h), (h, n, 0)] {
+                for c0 in (start..end).step_by(TILE) {
+                    let c1 = (c0 + TILE).min(end);
+                    for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
+                        let k = (r0 + dr + n - h) % n;
+                        let l0 = l_start + (c0 - start);
+                        for (o, l) in out[c0..c1].iter_mut().zip(l0..) {
+                            *o = t[l * n + k].norm_sqr();
+                        }
+                    }
+                }
+            }
+        })
+    }
+
+    /// Fills `power` from the transposed spectrum in parallel blocks of [`TILE`] rows, each block by
+    /// `fill(first row, its rows, spectrum)`, and returns the sum (per-row partial sums, added in row
+    /// order, so the bits do not depend on the thread count).
+    fn fill_power(
+        &mut self,
+        power: &mut [f32],
+        fill: impl Fn(usize, &mut [f32], &[Complex32]) + Sync,
+    ) -> f64 {
+        let n = self.n;
+        let t = &self.transposed;
+        power
+            .par_chunks_mut(TILE * n)
+            .zip(self.row_power.par_chunks_mut(TILE))
+            .enumerate()
+            .for_each(|(block, (rows, sums))| {
+                fill(block * TILE, rows, t);
                 for (sum, out) in sums.iter_mut().zip(rows.chunks_exact(n)) {
                     *sum = crate::util::sums::sum_f64(out);
                 }
