@@ -181,7 +181,7 @@ pub struct BandLane {
     pub phase_x: Vec<Complex32>,
     /// Per-row phase factors.
     pub phase_y: Vec<Complex32>,
-    /// The band's monochromatic PSF.
+    /// The band's monochromatic PSF, transposed (see `integrate_spectrum`); after the last band, scratch.
     pub band_mono: Vec<f32>,
     /// The XYZ planes this lane's bands add to.
     pub xyz: [Vec<f32>; 3],
