@@ -276,9 +276,10 @@ pub fn crop_and_restore(
             let p = &src.rgb[i..i + w];
             let (o0, o1, o2) = (&o0[i..i + w], &o1[i..i + w], &o2[i..i + w]);
             // What passed through, p − bright: split_bright's bright part is p·1 or p·0, so this is
-            // exactly 0 or p. At a threshold ≤ 0 every pixel is convolved and the source is not read.
+            // exactly 0 or p. At a threshold ≤ 0 every pixel is convolved and `is_bright` does not read
+            // the source.
             let pass = |x: usize| {
-                if threshold <= 0.0 || is_bright(&p[x], threshold) {
+                if is_bright(&p[x], threshold) {
                     [0.0; 3]
                 } else {
                     p[x]
