@@ -23,14 +23,26 @@ pub fn downsample(
                 debug_assert!(cy < ch);
                 acc.fill(0.0);
                 for y in cy * f..((cy + 1) * f).min(fh) {
-                    for (a, v) in acc.iter_mut().zip(&src[y * fw..(y + 1) * fw]) {
-                        *a += v;
-                    }
+                    add_row(acc, &src[y * fw..(y + 1) * fw]);
                 }
-                for (o, block) in row.iter_mut().zip(acc.chunks(f)) {
-                    *o = block.iter().sum::<f32>();
-                }
+                block_sums(acc, f, row);
             });
+    }
+}
+
+/// `acc` += `row`, sample by sample (a coarse row's running sum of its image rows).
+#[inline(always)]
+fn add_row(acc: &mut [f32], row: &[f32]) {
+    for (a, v) in acc.iter_mut().zip(row) {
+        *a += v;
+    }
+}
+
+/// Each coarse sample of `out` = the sum of its block of `f` samples of the summed row `acc`.
+#[inline(always)]
+fn block_sums(acc: &[f32], f: usize, out: &mut [f32]) {
+    for (o, block) in out.iter_mut().zip(acc.chunks(f)) {
+        *o = block.iter().sum::<f32>();
     }
 }
 
@@ -82,15 +94,11 @@ pub fn split_downsample(
                         (*r, *g, *b) = (p[0] * k, p[1] * k, p[2] * k);
                     }
                     for (a, row) in [(&mut *a0, &*r0), (&mut *a1, &*r1), (&mut *a2, &*r2)] {
-                        for (a, v) in a.iter_mut().zip(row) {
-                            *a += v;
-                        }
+                        add_row(a, row);
                     }
                 }
                 for (out, acc) in [(d0, &*a0), (d1, &*a1), (d2, &*a2)] {
-                    for (o, block) in out.iter_mut().zip(acc.chunks(f)) {
-                        *o = block.iter().sum::<f32>();
-                    }
+                    block_sums(acc, f, out);
                 }
             },
         );
