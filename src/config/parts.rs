@@ -180,7 +180,11 @@ pub struct LensConfig {
     /// zone that goes into the halo. Default 0.004 (*choose*).
     pub halo_efficiency: f64,
     /// Lens particles riding the grid (the ciliary corona; calibrated with the other layers, see
-    /// [`ParticleLayerConfig::particles`]). Default 28500.
+    /// [`ParticleLayerConfig::particles`]). Default 28500. The scatterers that lens histology counts,
+    /// multilamellar bodies 1–4 µm across at 5.6·10² per mm³ in aged transparent nuclei (Gilliland et
+    /// al. 2004, Exp Eye Res), carry a tenth of this lens's scatter when drawn as these discs (101 000
+    /// of radii 0.5–2 µm, transmittance 0.4: 0.52 % of the light against 5.9 %, measured with
+    /// `eyeglare scatter-budget`), and at 5°–30°; the README's Choices give the comparison.
     pub particles: u32,
     /// [smallest, largest] lens-particle radius in mm; radii follow n(a) ∝ a⁻ᵠ between them (see
     /// [`ParticleLayerConfig::radius_range_mm`]). Default [0.002, 0.06].
