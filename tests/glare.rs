@@ -1,5 +1,8 @@
 //! Glare composition against oracles (direct convolution), energy, edges, margins, angular size.
 
+// Loops over pixels and channels index several planes together.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use bevy_ecs::prelude::*;

@@ -1,6 +1,9 @@
 //! The optics stages against analytic answers and oracles: Airy ring, energy, Parseval, naive DFT,
 //! chirp-z, colour, chromatic direction, rasteriser areas, time series.
 
+// Loops over a PSF's samples index its X, Y and Z planes together.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use bevy_ecs::prelude::IntoScheduleConfigs;
@@ -672,9 +675,8 @@ fn psf_exr_carries_its_header_and_opens_with_the_exr_crate() {
     assert_eq!((chroma.red.0, chroma.red.1), (0.64, 0.33));
     assert_eq!((chroma.white.0, chroma.white.1), (0.3127, 0.3290));
     assert_eq!(layer.attributes.white_luminance, Some(1.0));
-    let names: Vec<String> = match &layer.channel_data {
-        exr::prelude::AnyChannels { list } => list.iter().map(|c| c.name.to_string()).collect(),
-    };
+    let exr::prelude::AnyChannels { list } = &layer.channel_data;
+    let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
     assert_eq!(names, ["B", "G", "R"]);
     let transmitted = match get("transmittedPowerMm2") {
         Some(AttributeValue::F32(v)) => f64::from(v),

@@ -2,6 +2,9 @@
 //! functions against their integral, a disc's Airy pattern and its energy, the halo's radius and colour,
 //! the CIE calibration, the composite against a direct evaluation of the same kernel, and brightness.
 
+// Loops over channels index several per-channel arrays together.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::{clear_pupil, optics_sim};

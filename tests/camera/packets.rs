@@ -1,5 +1,9 @@
 //! 16-ray packets against single rays, ray generation against its scalar definition.
 
+// Lane loops index several arrays by the lane, and `!(t > 0.0)` is the packets' own test for an inactive
+// lane (NaN included), as `lanes` documents it.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 use super::*;
 
 /// A packet of random rays: `coherent` ones leave a 2 cm disc around one point in directions within a few

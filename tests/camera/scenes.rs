@@ -15,8 +15,7 @@ fn scene_error(files: &[(&str, &str)], scene: &str) -> String {
     }
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
     let err = Scene::load(dir.join("scene.toml").to_str().unwrap())
-        .err()
-        .expect("the scene must be refused")
+        .expect_err("the scene must be refused")
         .to_string();
     let _ = std::fs::remove_dir_all(&dir);
     err
@@ -50,18 +49,20 @@ fn binary_scene_and_obj_files_are_refused() {
         ),
     ] {
         let err = Scene::load_from(Path::new("scene.toml"), &serve(scene, obj))
-            .err()
-            .expect("refused")
+            .expect_err("refused")
             .to_string();
         assert!(err.contains(fragment), "{fragment:?} not in {err}");
         assert_eq!(err.lines().count(), 1);
     }
 }
 
+/// A refused scene: the files beside it (name, text), the scene file, and what its error must name.
+type RefusedCase<'a> = (&'a [(&'a str, &'a str)], &'a str, &'a [&'a str]);
+
 #[test]
 fn bad_scene_files_are_refused_naming_file_and_line() {
     let mesh = "[[mesh]]\npath = \"m.obj\"\n";
-    let cases: &[(&[(&str, &str)], &str, &[&str])] = &[
+    let cases: &[RefusedCase] = &[
         (
             &[],
             "[[mesh]]\npath = \"missing.obj\"\n",

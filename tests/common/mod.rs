@@ -1,5 +1,7 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
+// The elimination below reads one row while it writes another: index loops say so best.
+#![allow(clippy::needless_range_loop)]
 
 use bevy_ecs::prelude::*;
 use eyeglare::eye::resources::{AdaptationInput, FrameState, SimClock};
