@@ -40,12 +40,13 @@
 //!    that σ is at least a third of a pixel.
 
 use glam::Vec3;
+use multiversion::multiversion;
 use rayon::prelude::*;
 
 use crate::glare::appearance::{Referred, Viewing};
 use crate::glare::hunt::HuntViewing;
 use crate::glare::mesopic::{V0, acuity_cpd, mesopic, rod_tint, scotopic_luminance};
-use crate::util::colour::{log10_table, luminance, srgb8};
+use crate::util::colour::{log10_table, log10_table_lanes, luminance, srgb8};
 use crate::util::image::HdrImage;
 
 /// Where the roll-off starts, as a fraction of the display's white luminance: display luminance from
@@ -168,10 +169,63 @@ impl NightVision {
         (chroma * self.display_value(f64::from(lmes))).min(Vec3::ONE)
     }
 
+    /// [`NightVision::pixel`] of eight pixels: lane by lane the same operations in the same order, the
+    /// early returns as selects, so the same bits (tested), in loops the compiler vectorises. One pixel
+    /// at a time is a chain of dependent steps (the logarithm's table, the curve's); eight interleave.
+    #[inline(always)]
+    fn block(&self, px: &[[f32; 3]; BLOCK]) -> [Vec3; BLOCK] {
+        let m = self.cone_weight as f32;
+        let v0 = V0 as f32;
+        let mut c = [[0f32; BLOCK]; 3];
+        for (k, p) in px.iter().enumerate() {
+            for a in 0..3 {
+                c[a][k] = p[a].max(0.0);
+            }
+        }
+        let (mut y, mut lmes) = ([0f32; BLOCK], [0f32; BLOCK]);
+        for k in 0..BLOCK {
+            let (r, g, b) = (c[0][k], c[1][k], c[2][k]);
+            // `luminance` and `scotopic_luminance`, term for term.
+            let yk = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+            let x = 0.4124 * r + 0.3576 * g + 0.1805 * b;
+            let z = 0.0193 * r + 0.1192 * g + 0.9505 * b;
+            let rods = (yk * (1.33 * (1.0 + (yk + z) / x) - 1.68)).max(0.0);
+            let ys = if x <= 0.0 || yk <= 0.0 { 0.0 } else { rods };
+            y[k] = yk;
+            lmes[k] = (m * yk + (1.0 - m) * ys * v0) / (m + (1.0 - m) * v0);
+        }
+        let logs = log10_table_lanes(&lmes);
+        let top = self.curve.len() - 1;
+        let mut value = [0f32; BLOCK];
+        for k in 0..BLOCK {
+            // `display_value`, its logarithm from `logs`.
+            let t = ((f64::from(logs[k]) - LOG_MIN) * STEPS).clamp(0.0, top as f64);
+            let i = (t as usize).min(top - 1);
+            let f = (t - i as f64) as f32;
+            let v = self.curve[i] * (1.0 - f) + self.curve[i + 1] * f;
+            value[k] = if lmes[k] <= 0.0 { 0.0 } else { v };
+        }
+        std::array::from_fn(|k| {
+            let c = Vec3::new(c[0][k], c[1][k], c[2][k]);
+            let chroma = (c / y[k]) * m + self.tint * (1.0 - m);
+            let shown = (chroma * value[k]).min(Vec3::ONE);
+            if y[k] <= 0.0 { Vec3::ZERO } else { shown }
+        })
+    }
+
+    /// [`NightVision::pixel`] of every pixel of `src` into `dst`, eight at a time.
+    fn pixels(&self, src: &[[f32; 3]], dst: &mut [Vec3]) {
+        pixel_blocks(self, src, dst);
+    }
+
     /// Maps a frame to 8-bit sRGB, pixels in parallel (each on its own, so the bytes do not depend on the
     /// thread count).
     pub fn map(&self, image: &HdrImage) -> Vec<u8> {
-        let mut linear: Vec<Vec3> = image.rgb.par_iter().map(|&p| self.pixel(p)).collect();
+        let mut linear = vec![Vec3::ZERO; image.rgb.len()];
+        linear
+            .par_chunks_mut(CHUNK)
+            .zip(image.rgb.par_chunks(CHUNK))
+            .for_each(|(dst, src)| self.pixels(src, dst));
         if self.blur_px > 0.0 {
             gaussian_blur(&mut linear, image.width, image.height, self.blur_px);
         }
@@ -180,6 +234,27 @@ impl NightVision {
             o.copy_from_slice(&p.to_array().map(srgb8));
         });
         out
+    }
+}
+
+/// Pixels per [`NightVision::block`].
+const BLOCK: usize = 8;
+
+/// Pixels per parallel task of [`NightVision::map`].
+const CHUNK: usize = 4096;
+
+/// Blocks of [`NightVision::block`] over `src`, the remainder one pixel at a time; compiled for AVX2
+/// too, picked at run time.
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn pixel_blocks(nv: &NightVision, src: &[[f32; 3]], dst: &mut [Vec3]) {
+    let mut blocks = src.chunks_exact(BLOCK);
+    let mut outs = dst.chunks_exact_mut(BLOCK);
+    for (s, d) in (&mut blocks).zip(&mut outs) {
+        let block: &[[f32; 3]; BLOCK] = s.try_into().expect("chunks_exact");
+        d.copy_from_slice(&nv.block(block));
+    }
+    for (p, o) in blocks.remainder().iter().zip(outs.into_remainder()) {
+        *o = nv.pixel(*p);
     }
 }
 
@@ -223,24 +298,28 @@ fn gaussian_blur(img: &mut [Vec3], w: usize, h: usize, sigma: f64) {
     k.iter_mut().for_each(|v| *v /= sum);
     let mut tmp = vec![Vec3::ZERO; img.len()];
     let clamp = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
-    for y in 0..h {
-        for x in 0..w {
-            let mut acc = Vec3::ZERO;
-            for (j, kv) in k.iter().enumerate() {
-                acc += img[y * w + clamp(x as isize + j as isize - r, w)] * *kv;
+    // Rows in parallel: each output sample is its own sum in tap order, so the bits do not depend on
+    // the thread count.
+    tmp.par_chunks_mut(w)
+        .zip(img.par_chunks(w))
+        .for_each(|(out, row)| {
+            for (x, o) in out.iter_mut().enumerate() {
+                let mut acc = Vec3::ZERO;
+                for (j, kv) in k.iter().enumerate() {
+                    acc += row[clamp(x as isize + j as isize - r, w)] * *kv;
+                }
+                *o = acc;
             }
-            tmp[y * w + x] = acc;
-        }
-    }
-    for y in 0..h {
-        for x in 0..w {
+        });
+    img.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        for (x, o) in out.iter_mut().enumerate() {
             let mut acc = Vec3::ZERO;
             for (j, kv) in k.iter().enumerate() {
                 acc += tmp[clamp(y as isize + j as isize - r, h) * w + x] * *kv;
             }
-            img[y * w + x] = acc;
+            *o = acc;
         }
-    }
+    });
 }
 
 #[cfg(test)]
@@ -252,6 +331,48 @@ mod tests {
             width: 4,
             height: 4,
             rgb: vec![[l; 3]; 16],
+        }
+    }
+
+    /// The eight-pixel blocks of `map` have the bits of `pixel`, for mesopic and photopic eyes and for
+    /// pixels from black, negative and NaN through the display's range to far beyond it, with odd
+    /// lengths so that the remainder runs too.
+    #[test]
+    fn every_block_has_the_bits_of_the_pixel() {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut px: Vec<[f32; 3]> = (0..20_003)
+            .map(|_| {
+                let scale = 10f32.powf(-9.0 + 19.0 * next());
+                [next() * scale, next() * scale, next() * scale]
+            })
+            .collect();
+        px.extend([
+            [0.0; 3],
+            [-1.0, 2.0, 0.5],
+            [f32::NAN, 1.0, 1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [f32::INFINITY, 1.0, 1.0],
+            [1e-30, 1e-30, 1e-30],
+        ]);
+        for la in [1e-3, 0.3, 30.0, 1e4] {
+            let nv = NightVision::new(&flat(la as f32), (la, Referred::Scene), 80.0, None);
+            let mut fast = vec![Vec3::ZERO; px.len()];
+            nv.pixels(&px, &mut fast);
+            for (p, f) in px.iter().zip(&fast) {
+                let slow = nv.pixel(*p);
+                assert_eq!(
+                    slow.to_array().map(f32::to_bits),
+                    f.to_array().map(f32::to_bits),
+                    "{p:?} at {la} cd/m²: {slow} against {f}"
+                );
+            }
         }
     }
 

@@ -96,12 +96,32 @@ const LOG_BITS: u32 = 12;
 /// the mantissa's remaining 11 bits: absolute error under 1e-6 for normal numbers (tested against the
 /// f64 logarithm); subnormals (below 1.2·10⁻³⁸) read as 2⁻¹²⁷.
 pub fn log10_table(x: f32) -> f32 {
-    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| {
-        (0..=1u32 << LOG_BITS)
-            .map(|i| (1.0 + f64::from(i) / f64::from(1u32 << LOG_BITS)).log2() as f32)
-            .collect()
-    });
+    log10_from(log10_data(), x)
+}
+
+/// [`log10_table`] of eight values, lane by lane the same operations (so the same bits), in loops the
+/// compiler vectorises (the table read by gathers).
+#[inline(always)]
+pub fn log10_table_lanes(x: &[f32; 8]) -> [f32; 8] {
+    let table = log10_data();
+    let mut out = [0f32; 8];
+    for (o, &v) in out.iter_mut().zip(x) {
+        *o = log10_from(table, v);
+    }
+    out
+}
+
+/// The table of log₂(1 + i/4096), i = 0..=4096.
+fn log10_data() -> &'static [f32; (1 << LOG_BITS) + 1] {
+    static TABLE: std::sync::OnceLock<[f32; (1 << LOG_BITS) + 1]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|i| (1.0 + i as f64 / f64::from(1u32 << LOG_BITS)).log2() as f32)
+    })
+}
+
+/// [`log10_table`] with its table.
+#[inline(always)]
+fn log10_from(table: &[f32; (1 << LOG_BITS) + 1], x: f32) -> f32 {
     let bits = x.to_bits();
     let exponent = ((bits >> 23) & 0xff) as i32 - 127;
     let mantissa = bits & 0x7f_ffff;
