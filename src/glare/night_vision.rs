@@ -340,12 +340,8 @@ mod tests {
     #[test]
     fn every_block_has_the_bits_of_the_pixel() {
         let mut state = 7u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next =
+            || (crate::util::noise::splitmix64(&mut state) >> 40) as f32 / (1u64 << 24) as f32;
         let mut px: Vec<[f32; 3]> = (0..20_003)
             .map(|_| {
                 let scale = 10f32.powf(-9.0 + 19.0 * next());
