@@ -296,6 +296,9 @@ fn gaussian_blur(img: &mut [Vec3], w: usize, h: usize, sigma: f64) {
         .collect();
     let sum: f32 = k.iter().sum();
     k.iter_mut().for_each(|v| *v /= sum);
+    if w == 0 || h == 0 {
+        return;
+    }
     let mut tmp = vec![Vec3::ZERO; img.len()];
     let clamp = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
     // Rows in parallel: each output sample is its own sum in tap order, so the bits do not depend on
