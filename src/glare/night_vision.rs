@@ -147,68 +147,73 @@ impl NightVision {
         if l <= 0.0 {
             return 0.0;
         }
-        let t = ((f64::from(log10_table(l as f32)) - LOG_MIN) * STEPS)
-            .clamp(0.0, (self.curve.len() - 1) as f64);
+        self.curve_at(log10_table(l as f32))
+    }
+
+    /// The curve at log₁₀ of the mesopic luminance, interpolated between its steps.
+    #[inline(always)]
+    fn curve_at(&self, log10: f32) -> f32 {
+        let t = ((f64::from(log10) - LOG_MIN) * STEPS).clamp(0.0, (self.curve.len() - 1) as f64);
         let i = (t as usize).min(self.curve.len() - 2);
         let f = (t - i as f64) as f32;
         self.curve[i] * (1.0 - f) + self.curve[i + 1] * f
     }
 
-    /// One pixel (linear Rec. 709, cd/m²) to display-linear RGB (0..=1 of the peak).
-    pub fn pixel(&self, rgb: [f32; 3]) -> Vec3 {
-        let c = Vec3::from(rgb).max(Vec3::ZERO);
+    /// A pixel's photopic luminance and its mesopic luminance under the frame's cone weight; `c` has no
+    /// negative channel.
+    #[inline(always)]
+    fn mesopic_of(&self, c: Vec3) -> (f32, f32) {
         let y = luminance(c);
-        if y <= 0.0 {
-            return Vec3::ZERO;
-        }
         let m = self.cone_weight as f32;
         let ys = scotopic_luminance(c);
         let v0 = V0 as f32;
-        let lmes = (m * y + (1.0 - m) * ys * v0) / (m + (1.0 - m) * v0);
-        let chroma = (c / y) * m + self.tint * (1.0 - m);
-        (chroma * self.display_value(f64::from(lmes))).min(Vec3::ONE)
+        (y, (m * y + (1.0 - m) * ys * v0) / (m + (1.0 - m) * v0))
     }
 
-    /// [`NightVision::pixel`] of eight pixels: lane by lane the same operations in the same order, the
-    /// early returns as selects, so the same bits (tested), in loops the compiler vectorises. One pixel
-    /// at a time is a chain of dependent steps (the logarithm's table, the curve's); eight interleave.
+    /// The displayed colour of a pixel `c` of luminance `y > 0` at display value `value`.
+    #[inline(always)]
+    fn shown(&self, c: Vec3, y: f32, value: f32) -> Vec3 {
+        let m = self.cone_weight as f32;
+        let chroma = (c / y) * m + self.tint * (1.0 - m);
+        (chroma * value).min(Vec3::ONE)
+    }
+
+    /// One pixel (linear Rec. 709, cd/m²) to display-linear RGB (0..=1 of the peak).
+    pub fn pixel(&self, rgb: [f32; 3]) -> Vec3 {
+        let c = Vec3::from(rgb).max(Vec3::ZERO);
+        let (y, lmes) = self.mesopic_of(c);
+        if y <= 0.0 {
+            return Vec3::ZERO;
+        }
+        self.shown(c, y, self.display_value(f64::from(lmes)))
+    }
+
+    /// [`NightVision::pixel`] of eight pixels through the same steps, the logarithms taken together and
+    /// the early returns as selects, so the same bits (tested), in loops the compiler vectorises. One
+    /// pixel at a time is a chain of dependent steps (the logarithm's table, the curve's); eight
+    /// interleave.
     #[inline(always)]
     fn block(&self, px: &[[f32; 3]; BLOCK]) -> [Vec3; BLOCK] {
-        let m = self.cone_weight as f32;
-        let v0 = V0 as f32;
+        // Channels in lanes (the layout the vectoriser wants), each lane through `pixel`'s steps.
         let mut c = [[0f32; BLOCK]; 3];
         for (k, p) in px.iter().enumerate() {
             for a in 0..3 {
                 c[a][k] = p[a].max(0.0);
             }
         }
+        let at = |k: usize| Vec3::new(c[0][k], c[1][k], c[2][k]);
         let (mut y, mut lmes) = ([0f32; BLOCK], [0f32; BLOCK]);
         for k in 0..BLOCK {
-            let (r, g, b) = (c[0][k], c[1][k], c[2][k]);
-            // `luminance` and `scotopic_luminance`, term for term.
-            let yk = 0.2126 * r + 0.7152 * g + 0.0722 * b;
-            let x = 0.4124 * r + 0.3576 * g + 0.1805 * b;
-            let z = 0.0193 * r + 0.1192 * g + 0.9505 * b;
-            let rods = (yk * (1.33 * (1.0 + (yk + z) / x) - 1.68)).max(0.0);
-            let ys = if x <= 0.0 || yk <= 0.0 { 0.0 } else { rods };
-            y[k] = yk;
-            lmes[k] = (m * yk + (1.0 - m) * ys * v0) / (m + (1.0 - m) * v0);
+            (y[k], lmes[k]) = self.mesopic_of(at(k));
         }
         let logs = log10_table_lanes(&lmes);
-        let top = self.curve.len() - 1;
         let mut value = [0f32; BLOCK];
         for k in 0..BLOCK {
-            // `display_value`, its logarithm from `logs`.
-            let t = ((f64::from(logs[k]) - LOG_MIN) * STEPS).clamp(0.0, top as f64);
-            let i = (t as usize).min(top - 1);
-            let f = (t - i as f64) as f32;
-            let v = self.curve[i] * (1.0 - f) + self.curve[i + 1] * f;
+            let v = self.curve_at(logs[k]);
             value[k] = if lmes[k] <= 0.0 { 0.0 } else { v };
         }
         std::array::from_fn(|k| {
-            let c = Vec3::new(c[0][k], c[1][k], c[2][k]);
-            let chroma = (c / y[k]) * m + self.tint * (1.0 - m);
-            let shown = (chroma * value[k]).min(Vec3::ONE);
+            let shown = self.shown(at(k), y[k], value[k]);
             if y[k] <= 0.0 { Vec3::ZERO } else { shown }
         })
     }
@@ -395,8 +400,7 @@ mod tests {
         // display's brightness above black equals the eye's in Hunt's model, and the scene's white
         // (5 L_a) is legible. 8-bit codes at 10⁻³ cd/m²: grey 21, white 50; CIECAM02 alone, which has
         // no rods, shows the white at 0.
-        for (la, grey_codes, white_codes) in [(1e-3f32, 18..=24, 45..=55), (1e-4, 11..=17, 33..=41)]
-        {
+        for (la, grey_codes, white_codes) in [(1e-3f32, 18..=24, 45..=55), (1e-4, 11..=17, 33..=41)] {
             let nv = NightVision::new(&flat(la), (f64::from(la), Referred::Scene), 80.0, None);
             assert_eq!(nv.cone_weight, 0.0);
             let grey = luminance(nv.pixel([la; 3]));
