@@ -80,6 +80,11 @@ pub fn convolve_glare(
         fw == w + 2 * m && fh == h + 2 * m,
         "source {fw}x{fh} does not match frame {w}x{h} + margin {m}"
     );
+    // A closed eye passes no light: the frame is black, and nothing need be split or convolved.
+    if *closed {
+        output.rgb.fill([0.0; 3]);
+        return;
+    }
     // Split: pixels above the threshold are convolved, the rest pass through. With a wide part the
     // split also sums the bright planes' blocks into its first level, in the same pass.
     let threshold = glare.threshold_cd_m2 as f32;
@@ -101,10 +106,6 @@ pub fn convolve_glare(
         &*levels
     });
     // Crop the margin; add back what passed through (the source minus its bright part).
-    if *closed {
-        output.rgb.fill([0.0; 3]);
-        return;
-    }
     crop_and_restore(src, threshold, [o0, o1, o2], levels, m, output);
     *gain = brightness_gain(glare.brightness, psf.open_mm2, *reference_mm2);
     if *gain != 1.0 {

@@ -129,6 +129,29 @@ fn run_composite(world: &mut World) {
     schedule.run(world);
 }
 
+/// A closed eye (no light through the pupil) shows a black frame, even after an open one left its
+/// light in the composite's planes.
+#[test]
+fn a_closed_eye_shows_a_black_frame() {
+    let n = 64;
+    let psf = gaussian_psf(n, 4.0);
+    let mut world = composite_world(80, 60, &psf, n, false, &GlareConfig::default());
+    for p in world.resource_mut::<SourceFrame>().image.rgb.iter_mut() {
+        *p = [3.0, 2.0, 1.0];
+    }
+    run_composite(&mut world);
+    let centre = world.resource::<Composite>().output.rgb[30 * 80 + 40];
+    assert!(centre[1] > 1.0, "the open frame's centre: {centre:?}");
+    world.resource_mut::<Psf>().transmitted_mm2 = 0.0;
+    run_composite(&mut world);
+    let c = world.resource::<Composite>();
+    assert!(c.closed);
+    assert!(
+        c.output.rgb.iter().all(|p| *p == [0.0; 3]),
+        "a closed frame is not black"
+    );
+}
+
 #[test]
 fn a_single_bright_pixel_becomes_the_resampled_psf() {
     let n = 64;
