@@ -400,7 +400,8 @@ mod tests {
         // display's brightness above black equals the eye's in Hunt's model, and the scene's white
         // (5 L_a) is legible. 8-bit codes at 10⁻³ cd/m²: grey 21, white 50; CIECAM02 alone, which has
         // no rods, shows the white at 0.
-        for (la, grey_codes, white_codes) in [(1e-3f32, 18..=24, 45..=55), (1e-4, 11..=17, 33..=41)] {
+        for (la, grey_codes, white_codes) in [(1e-3f32, 18..=24, 45..=55), (1e-4, 11..=17, 33..=41)]
+        {
             let nv = NightVision::new(&flat(la), (f64::from(la), Referred::Scene), 80.0, None);
             assert_eq!(nv.cone_weight, 0.0);
             let grey = luminance(nv.pixel([la; 3]));
