@@ -14,14 +14,17 @@
 //! F_λ[K] = α²|Y[K]|²/(N² Σ|P|²), zero beyond the aperture's Nyquist angle (|K|·α > N/2).
 
 use bevy_ecs::prelude::*;
-use rayon::prelude::*;
 
 use crate::aperture::ApertureGrid;
 use crate::aperture::field::{max_phase_step, phase_coefficient, write_field};
 use crate::config::{Chromatic, ImageMode};
 use crate::eye::resources::Warnings;
 use crate::psf::fft2::transpose_parallel;
-use crate::psf::{BandLane, Optics, Psf, PsfPlans, normalise_luminance, scale_to_unit_sum};
+use std::ops::Range;
+
+use crate::psf::{
+    BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance, scale_to_unit_sum,
+};
 use crate::spectral::lca::{BAND_RIM_SPAN_RAD, Band, plan_bands};
 
 /// The colour PSF of this frame.
@@ -117,9 +120,12 @@ fn warn_chromatic_aliasing(
 }
 
 /// The scaled mode with wavelength bands: one FFT per band, rescaled to its samples and summed as XYZ in
-/// `rgb`, converted and normalised after the last band. With a second lane (`PsfPlans::pair`), bands go
-/// two at a time: even bands into `rgb`, odd ones into the lane's own planes, added to `rgb` at the end,
-/// so the sums, and the bits, are the same on any number of threads.
+/// `rgb`, converted and normalised after the last band. Bands go in batches of [`BAND_BATCH`]: each is
+/// transformed into its own PSF plane, then one pass over the rows adds the whole batch (the planes are
+/// read and written once per batch). With a second lane (`PsfPlans::pair`) a batch's bands are
+/// transformed two at a time, the odd ones in that lane, whose gains are then copied over. Every pixel
+/// adds the bands in order and the luminances are summed in band order, so the bits are the same on any
+/// number of threads.
 fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {
     for plane in rgb.iter_mut() {
         plane.fill(0.0);
@@ -132,66 +138,69 @@ fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [
         bands,
         coefficients,
         pair,
+        band_monos,
         ..
     } = plans;
     plan_bands(coefficients, radius_mm, BAND_RIM_SPAN_RAD, bands);
-    let mut second = pair.as_deref_mut();
-    if let Some(lane) = second.as_mut() {
-        for plane in lane.xyz.iter_mut() {
-            plane.fill(0.0);
+    let mut luminance = 0.0f64;
+    for batch in bands.chunks(band_monos.len()) {
+        let monos = &mut band_monos[..batch.len()];
+        match pair.as_deref_mut() {
+            Some(second) => {
+                for (two, planes) in batch.chunks(2).zip(monos.chunks_mut(2)) {
+                    let (first, rest) = planes.split_at_mut(1);
+                    let (a, b) = rayon::join(
+                        || one_band(grid, &two[0], lane, &mut first[0]),
+                        || match (two.get(1), rest.first_mut()) {
+                            (Some(band), Some(mono)) => one_band(grid, band, second, mono),
+                            _ => 0.0,
+                        },
+                    );
+                    luminance += a;
+                    luminance += b;
+                    if let Some(band) = two.get(1) {
+                        lane.scaled.take_gains(&second.scaled, band.samples.clone());
+                    }
+                }
+            }
+            None => {
+                for (band, mono) in batch.iter().zip(monos.iter_mut()) {
+                    luminance += one_band(grid, band, lane, mono);
+                }
+            }
         }
-    }
-    let (mut luminance, mut odd) = (0.0f64, 0.0f64);
-    for chunk in bands.chunks(if second.is_some() { 2 } else { 1 }) {
-        let (even_sum, odd_sum) = rayon::join(
-            || one_band(grid, &chunk[0], lane, Some(&mut *rgb)),
-            || match (chunk.get(1), second.as_mut()) {
-                (Some(band), Some(lane)) => one_band(grid, band, lane, None),
-                _ => 0.0,
-            },
-        );
-        luminance += even_sum;
-        odd += odd_sum;
-    }
-    luminance += odd;
-    if let Some(lane) = second {
-        for (plane, other) in rgb.iter_mut().zip(lane.xyz.iter()) {
-            plane
-                .par_chunks_mut(1 << 14)
-                .zip(other.par_chunks(1 << 14))
-                .for_each(|(p, o)| p.iter_mut().zip(o).for_each(|(p, o)| *p += o));
-        }
+        let parts: [(Range<usize>, &[f32]); BAND_BATCH] =
+            std::array::from_fn(|k| match batch.get(k) {
+                Some(band) => (band.samples.clone(), monos[k].as_slice()),
+                None => (0..0, &[][..]),
+            });
+        lane.scaled.accumulate_bands(&parts[..batch.len()], rgb);
     }
     lane.scaled.finish_bands(rgb, luminance);
-    // The bands were summed transposed (see `one_band`); each plane is turned back once, through the band
+    // The bands were summed transposed (see `one_band`); each plane is turned back once, through a band
     // PSF's plane (free now) and a swap of the two buffers.
+    let scratch = &mut band_monos[0];
     for plane in rgb.iter_mut() {
-        transpose_parallel(plane, &mut lane.band_mono, lane.fft.n);
-        std::mem::swap(plane, &mut lane.band_mono);
+        transpose_parallel(plane, scratch, lane.fft.n);
+        std::mem::swap(plane, scratch);
     }
 }
 
-/// Band `band`'s field transformed in `lane`, rescaled to its samples and added to the XYZ planes `out`
-/// (the lane's own where `None`); returns the luminance it added.
+/// Band `band`'s field transformed in `lane` into `mono` (unit sum), with its samples' gains set in the
+/// lane's integrator; returns the luminance they carry.
 ///
 /// The band's PSF is kept transposed (`Fft2::power_centred_transposed`, which skips the FFT's strided
 /// last transpose): the rescale maps both axes alike (one `AxisMap` per wavelength, centred on N/2) and
 /// its gains are sums that do not depend on the axes' order, so the XYZ planes hold the transpose of the
 /// colour PSF, and `banded` turns them back once per frame instead of once per band.
-fn one_band(
-    grid: &ApertureGrid,
-    band: &Band,
-    lane: &mut BandLane,
-    out: Option<&mut [Vec<f32>; 3]>,
-) -> f64 {
+fn one_band(grid: &ApertureGrid, band: &Band, lane: &mut BandLane, mono: &mut [f32]) -> f64 {
     let BandLane {
         fft,
         scaled,
         work,
         phase_x,
         phase_y,
-        band_mono,
-        xyz,
+        ..
     } = lane;
     let g = grid.geometry;
     let [r0, r1, ..] = grid.bbox;
@@ -205,9 +214,9 @@ fn one_band(
         phase_y,
         work,
     );
-    let total = fft.power_centred_transposed(work, (r0, r1), band_mono);
-    scale_to_unit_sum(band_mono, total);
-    scaled.accumulate_band(band.samples.clone(), band_mono, out.unwrap_or(xyz))
+    let total = fft.power_centred_transposed(work, (r0, r1), mono);
+    scale_to_unit_sum(mono, total);
+    scaled.band_gains(band.samples.clone(), mono)
 }
 
 fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {

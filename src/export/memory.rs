@@ -7,9 +7,9 @@
 //! pool, the CIE tables and the wide model's axis) and the per-run buffers:
 //! - the aperture grid (transmission, field, static map): 16 B per sample;
 //! - the PSF planes and plans (mono, RGB, FFT work, chromatic scratch, summed-area table, wide tables):
-//!   64 B per sample, plus 4 B per sample for the scaled mode's band PSF with chromatic aberration (and
-//!   48 B per sample for its second band lane up to `psf::PAIRED_BANDS_MAX_N`: FFT, work grid, band PSF,
-//!   chromatic scratch and XYZ planes), or
+//!   64 B per sample, plus 4 B per sample and band of a batch (`psf::BAND_BATCH`) for the scaled mode's
+//!   band PSFs with chromatic aberration (and 32 B per sample for its second band lane up to
+//!   `psf::PAIRED_BANDS_MAX_N`: FFT, work grid and chromatic scratch), or
 //!   24 B per sample for the exact mode's XYZ planes and 16 B per sample and wavelength for its chirp-z
 //!   plans;
 //! - the frame with its margin (source, bright and convolved planes, the wide part's levels): 44 B per
@@ -37,9 +37,9 @@ pub fn estimate_bytes(
     if config.optics.chromatic == Chromatic::Exact {
         bytes += samples * 24 + samples * 16 * u64::from(config.optics.wavelengths);
     } else if config.optics.lca {
-        bytes += samples * 4;
+        bytes += samples * 4 * crate::psf::BAND_BATCH as u64;
         if n <= crate::psf::PAIRED_BANDS_MAX_N as u64 {
-            bytes += samples * 48;
+            bytes += samples * 32;
         }
     }
     let in_flight = crate::export::frames::WRITE_QUEUE as u64 + 1;

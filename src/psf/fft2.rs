@@ -31,7 +31,8 @@ impl Fft2 {
     /// Plans the FFT of side `n` (any size; fastest for 2^a·3^b).
     pub fn new(n: usize) -> Self {
         let fft = FftPlanner::new().plan_fft_forward(n);
-        let tasks = n.div_ceil(TILE).max(1);
+        // One more than the row blocks: the fused transposed pass splits the rows in two runs.
+        let tasks = n.div_ceil(TILE) + 1;
         let scratch = vec![vec![Complex32::new(0.0, 0.0); fft.get_inplace_scratch_len()]; tasks];
         Self {
             n,
@@ -122,24 +123,12 @@ impl Fft2 {
         power: &mut [f32],
         transposed: bool,
     ) -> f64 {
+        if transposed {
+            return self.power_transposed_fused(data, live, power);
+        }
         self.transform_transposed(data, live);
         let n = self.n;
         let h = n / 2;
-        if transposed {
-            return self.fill_power(power, |r0, rows, t| {
-                for (dr, out) in rows.chunks_exact_mut(n).enumerate() {
-                    let l = (r0 + dr + n - h) % n;
-                    let src = &t[l * n..(l + 1) * n];
-                    // Columns c < h hold k = c + N − h, columns c ≥ h hold k = c − h.
-                    for (o, v) in out[..h].iter_mut().zip(&src[n - h..]) {
-                        *o = v.norm_sqr();
-                    }
-                    for (o, v) in out[h..].iter_mut().zip(&src[..n - h]) {
-                        *o = v.norm_sqr();
-                    }
-                }
-            });
-        }
         // Output row (k + h) mod N, column (l + h) mod N holds |F[k, l]|² = |t[l, k]|²; each task fills
         // TILE output rows in square tiles. Columns c < h take l = c + N − h and columns c ≥ h take
         // l = c − h: two contiguous runs, no modulo per sample.
@@ -157,6 +146,60 @@ impl Fft2 {
                 }
             }
         })
+    }
+
+    /// [`Fft2::power_centred_transposed`]: rows, then each task gathers [`TILE`] columns, transforms them
+    /// and squares them into their rows of `power` while they are in cache (output row (l + N/2) mod N
+    /// is transposed row l, shifted), instead of a second pass over the spectrum. Transposed rows
+    /// [0, N − N/2) fill power rows [N/2, N) and rows [N − N/2, N) fill [0, N/2): two runs of tasks. The
+    /// sum adds per-row sums in power-row order, as [`Fft2::fill_power`] does, so the bits are the same.
+    fn power_transposed_fused(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        power: &mut [f32],
+    ) -> f64 {
+        let n = self.n;
+        let h = n / 2;
+        assert!(
+            data.len() == n * n && power.len() == n * n,
+            "Fft2 of side {n} given {} samples and {} outputs",
+            data.len(),
+            power.len()
+        );
+        let live = (live.0.min(n), live.1.min(n).max(live.0.min(n)));
+        Self::rows(
+            self.fft.as_ref(),
+            &mut self.scratch,
+            &mut data[live.0 * n..live.1 * n],
+            n,
+        );
+        let (fft, src) = (self.fft.as_ref(), &*data);
+        let (t_first, t_last) = self.transposed.split_at_mut((n - h) * n);
+        let (p_first, p_last) = power.split_at_mut(h * n);
+        let (s_first, s_last) = self.row_power.split_at_mut(h);
+        power_run(n, 0, t_first, p_last, s_last)
+            .chain(power_run(n, n - h, t_last, p_first, s_first))
+            .zip(self.scratch.par_iter_mut())
+            .for_each(|((j0, rows, out, sums), scratch)| {
+                transpose_block(src, rows, n, j0, live);
+                fft.process_with_scratch(rows, scratch);
+                for ((out, src), sum) in out
+                    .chunks_exact_mut(n)
+                    .zip(rows.chunks_exact(n))
+                    .zip(sums.iter_mut())
+                {
+                    // Columns c < h hold k = c + N − h, columns c ≥ h hold k = c − h.
+                    for (o, v) in out[..h].iter_mut().zip(&src[n - h..]) {
+                        *o = v.norm_sqr();
+                    }
+                    for (o, v) in out[h..].iter_mut().zip(&src[..n - h]) {
+                        *o = v.norm_sqr();
+                    }
+                    *sum = crate::util::sums::sum_f64(out);
+                }
+            });
+        self.row_power.iter().sum()
     }
 
     /// Fills `power` from the transposed spectrum in parallel blocks of [`TILE`] rows, each block by
@@ -181,6 +224,23 @@ impl Fft2 {
             });
         self.row_power.iter().sum()
     }
+}
+
+/// A run of the fused transposed pass's tasks: (first transposed row, its [`TILE`] rows, their power
+/// rows, their sums), transposed rows from `j0` on.
+fn power_run<'a>(
+    n: usize,
+    j0: usize,
+    t: &'a mut [Complex32],
+    p: &'a mut [f32],
+    s: &'a mut [f64],
+) -> impl IndexedParallelIterator<Item = (usize, &'a mut [Complex32], &'a mut [f32], &'a mut [f64])>
+{
+    t.par_chunks_mut(TILE * n)
+        .zip(p.par_chunks_mut(TILE * n))
+        .zip(s.par_chunks_mut(TILE))
+        .enumerate()
+        .map(move |(b, ((t, p), s))| (j0 + b * TILE, t, p, s))
 }
 
 /// `dst` = `src`ᵀ for N × N row-major planes, in parallel blocks of [`TILE`] output rows.

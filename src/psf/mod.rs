@@ -164,8 +164,8 @@ impl Optics {
 /// FFT plans, chromatic tables and work buffers, made once (a resource).
 #[derive(Resource)]
 pub struct PsfPlans {
-    /// The FFT, its work grid, phase factors, chromatic integrator, band PSF and XYZ planes (the exact
-    /// mode's accumulators; the band PSF only in the scaled mode with chromatic aberration).
+    /// The FFT, its work grid, phase factors, chromatic integrator and XYZ planes (the exact mode's
+    /// accumulators).
     pub lane: BandLane,
     /// One scaled DFT per spectral sample (exact mode only).
     pub exact: Vec<ScaledDft>,
@@ -174,9 +174,18 @@ pub struct PsfPlans {
     /// Per sample, this frame's defocus phase coefficient, rad/mm².
     pub coefficients: Vec<f64>,
     /// A second band lane, so that two bands are transformed at once (scaled mode with chromatic
-    /// aberration, grids up to [`PAIRED_BANDS_MAX_N`]): the odd bands go to it, whatever the thread count.
+    /// aberration, grids up to [`PAIRED_BANDS_MAX_N`]): the odd bands of a batch go to it, whatever the
+    /// thread count.
     pub pair: Option<Box<BandLane>>,
+    /// The PSFs of one batch of [`BAND_BATCH`] bands, transposed (see `integrate_spectrum`), added to the
+    /// XYZ planes in one pass (scaled mode with chromatic aberration; empty otherwise). After the last
+    /// batch the first is scratch.
+    pub band_monos: Vec<Vec<f32>>,
 }
+
+/// The bands transformed before each pass that adds them to the XYZ planes. Each pass reads and writes
+/// the three planes once; one pass per band was about a quarter of the banded PSF's time at 512².
+pub const BAND_BATCH: usize = 4;
 
 /// The largest grid side whose bands are transformed two at a time. Below it a band's passes are short
 /// enough that joining them, band after band, keeps two threads from sharing the work (the PSF frame's
@@ -184,8 +193,8 @@ pub struct PsfPlans {
 /// threads, and a second lane would cost 48 B per sample for nothing.
 pub const PAIRED_BANDS_MAX_N: usize = 512;
 
-/// What one band needs of its own: the FFT and its work grid, the phase factors, the band's PSF, the
-/// chromatic integrator's scratch and the XYZ planes it adds to.
+/// What one band needs of its own: the FFT and its work grid, the phase factors and the chromatic
+/// integrator (its gains and scratch); the first lane also holds the exact mode's XYZ planes.
 pub struct BandLane {
     /// The N × N FFT.
     pub fft: Fft2,
@@ -197,15 +206,14 @@ pub struct BandLane {
     pub phase_x: Vec<Complex32>,
     /// Per-row phase factors.
     pub phase_y: Vec<Complex32>,
-    /// The band's monochromatic PSF, transposed (see `integrate_spectrum`); after the last band, scratch.
-    pub band_mono: Vec<f32>,
-    /// The XYZ planes this lane's bands add to.
+    /// The exact mode's XYZ accumulators (empty in a second lane).
     pub xyz: [Vec<f32>; 3],
 }
 
 impl BandLane {
-    /// A lane for grids of side `n`, with a band PSF plane where `band_psf`.
-    fn new(n: usize, optics: &Optics, band_psf: bool) -> Self {
+    /// A lane for grids of side `n`, with XYZ planes where `xyz`.
+    fn new(n: usize, optics: &Optics, xyz: bool) -> Self {
+        let plane = || if xyz { vec![0.0; n * n] } else { Vec::new() };
         Self {
             fft: Fft2::new(n),
             scaled: ScaledChromatic::new(
@@ -217,12 +225,7 @@ impl BandLane {
             work: vec![Complex32::new(0.0, 0.0); n * n],
             phase_x: vec![Complex32::new(0.0, 0.0); n],
             phase_y: vec![Complex32::new(0.0, 0.0); n],
-            band_mono: if band_psf {
-                vec![0.0; n * n]
-            } else {
-                Vec::new()
-            },
-            xyz: [vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]],
+            xyz: [plane(), plane(), plane()],
         }
     }
 }
@@ -240,12 +243,17 @@ impl PsfPlans {
         };
         let banded = optics.chromatic == Chromatic::Scaled && optics.has_lca();
         Self {
-            lane: BandLane::new(n, optics, banded),
+            lane: BandLane::new(n, optics, true),
             exact,
             bands: Vec::new(),
             coefficients: vec![0.0; optics.samples.len()],
             pair: (banded && n <= PAIRED_BANDS_MAX_N)
-                .then(|| Box::new(BandLane::new(n, optics, true))),
+                .then(|| Box::new(BandLane::new(n, optics, false))),
+            band_monos: if banded {
+                vec![vec![0.0; n * n]; BAND_BATCH]
+            } else {
+                Vec::new()
+            },
         }
     }
 }

@@ -101,22 +101,34 @@ impl ScaledChromatic {
             }
         }
         let m = self.xyz_to_rgb;
-        self.rows(all, mono, rgb, Some(&m));
+        self.rows(&[(all, mono)], rgb, Some(&m));
     }
 
-    /// Adds `mono` rescaled to the wavelengths `band` (indices into the samples) to the XYZ planes `xyz`,
-    /// unnormalised, and returns the luminance it added: Σᵢ wᵢ,Y·(footprint energy)ᵢ, so bands of unit-sum
-    /// PSFs weigh what their wavelengths carry (see [`crate::spectral::lca`]). After the last band,
+    /// Sets this frame's gains of the wavelengths `band` for their band's unit-sum PSF `mono`, and
+    /// returns the luminance they carry: Σᵢ wᵢ,Y·(footprint energy)ᵢ, so bands of unit-sum PSFs weigh
+    /// what their wavelengths carry (see [`crate::spectral::lca`]). The gains stay set, per sample,
+    /// until [`ScaledChromatic::accumulate_bands`] adds the band.
+    pub fn band_gains(&mut self, band: std::ops::Range<usize>, mono: &[f32]) -> f64 {
+        self.gains(band, mono)
+    }
+
+    /// Copies the gains of the wavelengths `band` that `other` (an integrator of the same samples) set
+    /// with [`ScaledChromatic::band_gains`], so that a band transformed in another lane is added here.
+    pub fn take_gains(&mut self, other: &Self, band: std::ops::Range<usize>) {
+        self.gains[band.clone()].copy_from_slice(&other.gains[band]);
+    }
+
+    /// Adds each band of `parts` (its samples and its PSF, whose gains are set) rescaled to its
+    /// wavelengths to the XYZ planes `xyz`, unnormalised, in one pass over the rows: each output row
+    /// takes every band's wavelengths in turn while it is in cache, so the planes are read and written
+    /// once per batch of bands rather than once per band. Empty ranges are skipped. After the last band,
     /// [`ScaledChromatic::finish_bands`] converts and normalises.
-    pub fn accumulate_band(
+    pub fn accumulate_bands(
         &mut self,
-        band: std::ops::Range<usize>,
-        mono: &[f32],
+        parts: &[(std::ops::Range<usize>, &[f32])],
         xyz: &mut [Vec<f32>; 3],
-    ) -> f64 {
-        let luminance = self.gains(band.clone(), mono);
-        self.rows(band, mono, xyz, None);
-        luminance
+    ) {
+        self.rows(parts, xyz, None);
     }
 
     /// Turns the XYZ planes summed by [`ScaledChromatic::accumulate_band`] into RGB in place, divided by
@@ -171,16 +183,17 @@ impl ScaledChromatic {
         luminance
     }
 
-    /// The rows of the wavelengths `band` into `planes`: RGB overwritten with `m`, or XYZ added without.
+    /// The rows of each part's wavelengths (their band's samples and PSF) into `planes`: RGB overwritten
+    /// with `m` (one part), or XYZ added without, part after part in each row.
     fn rows(
         &mut self,
-        band: std::ops::Range<usize>,
-        mono: &[f32],
+        parts: &[(std::ops::Range<usize>, &[f32])],
         planes: &mut [Vec<f32>; 3],
         m: Option<&[[f32; 3]; 3]>,
     ) {
+        assert!(m.is_none() || parts.len() == 1, "RGB rows take one part");
         let n = self.n;
-        let (maps, weights, backend) = (&self.maps[band.clone()], &self.gains[band], self.backend);
+        let (maps, weights, backend) = (&self.maps, &self.gains, self.backend);
         let [r_out, g_out, b_out] = planes;
         // R, G and B rows accumulate X, Y and Z (converted in place at the end of each row with `m`).
         r_out
@@ -190,7 +203,18 @@ impl ScaledChromatic {
             .zip(self.blend.par_chunks_mut(n + BLEND_PAD))
             .enumerate()
             .for_each(|(row, (((x, y), z), scratch))| {
-                backend.integrate_row(row, n, mono, maps, weights, m, [x, y, z], scratch);
+                for (band, mono) in parts {
+                    backend.integrate_row(
+                        row,
+                        n,
+                        mono,
+                        &maps[band.clone()],
+                        &weights[band.clone()],
+                        m,
+                        [&mut *x, &mut *y, &mut *z],
+                        scratch,
+                    );
+                }
             });
     }
 }
