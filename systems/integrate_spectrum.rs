@@ -22,9 +22,7 @@ use crate::eye::resources::Warnings;
 use crate::psf::fft2::transpose_parallel;
 use std::ops::Range;
 
-use crate::psf::{
-    BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance, scale_to_unit_sum,
-};
+use crate::psf::{BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance};
 use crate::spectral::lca::{BAND_RIM_SPAN_RAD, Band, plan_bands};
 
 /// The colour PSF of this frame.
@@ -186,8 +184,9 @@ fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [
     }
 }
 
-/// Band `band`'s field transformed in `lane` into `mono` (unit sum), with its samples' gains set in the
-/// lane's integrator; returns the luminance they carry.
+/// Band `band`'s field transformed in `lane` into `mono` (its power, not divided by its sum: the gains
+/// carry the normalisation), with its samples' gains set in the lane's integrator; returns the luminance
+/// they carry.
 ///
 /// The band's PSF is kept transposed (`Fft2::power_centred_transposed`, which skips the FFT's strided
 /// last transpose): the rescale maps both axes alike (one `AxisMap` per wavelength, centred on N/2) and
@@ -215,8 +214,7 @@ fn one_band(grid: &ApertureGrid, band: &Band, lane: &mut BandLane, mono: &mut [f
         work,
     );
     let total = fft.power_centred_transposed(work, (r0, r1), mono);
-    scale_to_unit_sum(mono, total);
-    scaled.band_gains(band.samples.clone(), mono)
+    scaled.band_gains(band.samples.clone(), mono, total)
 }
 
 fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {

@@ -94,7 +94,7 @@ impl ScaledChromatic {
     /// by Σᵢ Yᵢ before any pixel is touched.
     pub fn integrate(&mut self, mono: &[f32], rgb: &mut [Vec<f32>; 3]) {
         let all = 0..self.maps.len();
-        let luminance = self.gains(all.clone(), mono);
+        let luminance = self.gains(all.clone(), mono, 1.0);
         if luminance > 0.0 {
             for g in &mut self.gains {
                 *g = g.map(|w| (f64::from(w) / luminance) as f32);
@@ -104,12 +104,15 @@ impl ScaledChromatic {
         self.rows(&[(all, mono)], rgb, Some(&m));
     }
 
-    /// Sets this frame's gains of the wavelengths `band` for their band's unit-sum PSF `mono`, and
-    /// returns the luminance they carry: Σᵢ wᵢ,Y·(footprint energy)ᵢ, so bands of unit-sum PSFs weigh
-    /// what their wavelengths carry (see [`crate::spectral::lca`]). The gains stay set, per sample,
-    /// until [`ScaledChromatic::accumulate_bands`] adds the band.
-    pub fn band_gains(&mut self, band: std::ops::Range<usize>, mono: &[f32]) -> f64 {
-        self.gains(band, mono)
+    /// Sets this frame's gains of the wavelengths `band` for their band's PSF `mono`, whose sum is
+    /// `total`, and returns the luminance they carry: Σᵢ wᵢ,Y·(footprint energy)ᵢ of the unit-sum PSF
+    /// mono/total, so bands weigh what their wavelengths carry (see [`crate::spectral::lca`]). The
+    /// normalisation is folded into the gains (the footprint and sampled energies are linear in the
+    /// PSF, their ratio is not changed by it), so the plane is not divided. The gains stay set, per
+    /// sample, until [`ScaledChromatic::accumulate_bands`] adds the band.
+    pub fn band_gains(&mut self, band: std::ops::Range<usize>, mono: &[f32], total: f64) -> f64 {
+        let scale = if total > 0.0 { 1.0 / total } else { 0.0 };
+        self.gains(band, mono, scale)
     }
 
     /// Copies the gains of the wavelengths `band` that `other` (an integrator of the same samples) set
@@ -148,9 +151,9 @@ impl ScaledChromatic {
     }
 
     /// This frame's energy gains of the wavelengths `band` for `mono` (the quadratic forms in parallel
-    /// over wavelengths; deterministic: each is one fixed sum) into their weights, unnormalised; returns
-    /// the luminance they carry, Σ wY·footprint.
-    fn gains(&mut self, band: std::ops::Range<usize>, mono: &[f32]) -> f64 {
+    /// over wavelengths; deterministic: each is one fixed sum) into their weights times `scale`
+    /// (the PSF's normalisation); returns the luminance they carry, Σ wY·footprint·scale.
+    fn gains(&mut self, band: std::ops::Range<usize>, mono: &[f32], scale: f64) -> f64 {
         let n = self.n;
         self.boxes.energies(
             mono,
@@ -175,9 +178,9 @@ impl ScaledChromatic {
             .zip(&self.sampled[band.clone()])
             .zip(&self.footprints[band])
         {
-            let gain = energy_gain(map, sampled, footprint);
+            let gain = energy_gain(map, sampled, footprint) * scale;
             *g = map.weight.map(|w| (f64::from(w) * gain) as f32);
-            // With its gain each wavelength carries wY times its footprint energy.
+            // With its gain each wavelength carries wY times its footprint energy (times the scale).
             luminance += f64::from(g[1]) * sampled;
         }
         luminance
