@@ -355,15 +355,18 @@ mod tests {
             .map(|&s| AxisMap::new(n, s, DVec3::ONE))
             .collect();
         let mut boxes = Footprints::new(n, &maps);
-        let mut fast = vec![0.0; maps.len()];
-        boxes.energies(&mono, n, &maps, 0..maps.len(), &mut fast);
-        for (map, &fast) in maps.iter().zip(&fast) {
-            let direct = footprint_energy(map, &mono, n);
-            assert!(
-                (fast - direct).abs() <= 1e-12 * direct,
-                "s {}: {fast} against {direct}",
-                map.scale
-            );
+        // All maps (the prefix sums at every edge) and bands of a few (each footprint's rows whole).
+        for range in [0..maps.len(), 0..1, 2..5, 4..8] {
+            let mut fast = vec![0.0; range.len()];
+            boxes.energies(&mono, n, &maps, range.clone(), &mut fast);
+            for (map, &fast) in maps[range.clone()].iter().zip(&fast) {
+                let direct = footprint_energy(map, &mono, n);
+                assert!(
+                    (fast - direct).abs() <= 1e-12 * direct,
+                    "maps {range:?}, s {}: {fast} against {direct}",
+                    map.scale
+                );
+            }
         }
         assert!(maps[0].footprint.1 - maps[0].footprint.0 < n && maps[7].footprint == (0, n));
     }

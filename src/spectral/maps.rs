@@ -93,10 +93,16 @@ pub fn footprint_energy(map: &AxisMap, mono: &[f32], n: usize) -> f64 {
         .sum()
 }
 
+/// Up to this many wavelengths, [`Footprints::energies`] sums each footprint's rows directly; beyond, it
+/// takes the prefix sums at every edge (one band of the chromatic eye holds 1–4 wavelengths; all 32 of
+/// the spectrum at once would read each row 32 times).
+const DIRECT_MAPS: usize = 4;
+
 /// Footprint energies of all wavelengths in one pass over the plane. The footprints are centred squares
 /// [a, b)²; their edges, sorted, cut every row into segments whose sums (f64) are prefix-summed per row,
-/// so a square's energy is Σ over its rows of one difference of prefixes. Rows run in parallel; each
-/// value comes from one fixed sequence of additions whatever the thread count.
+/// so a square's energy is Σ over its rows of one difference of prefixes. For a few wavelengths (up to
+/// [`DIRECT_MAPS`]) each row's footprint sum is taken whole instead. Rows run in parallel; each value
+/// comes from one fixed sequence of additions whatever the thread count.
 #[derive(Clone, Debug)]
 pub(crate) struct Footprints {
     /// The sorted distinct footprint edges.
@@ -122,7 +128,7 @@ impl Footprints {
                 (find(m.footprint.0), find(m.footprint.1))
             })
             .collect();
-        let prefix = vec![0.0; n * edges.len()];
+        let prefix = vec![0.0; n * edges.len().max(DIRECT_MAPS)];
         Self { edges, at, prefix }
     }
 
@@ -140,6 +146,30 @@ impl Footprints {
         let e = edges.len();
         if e == 0 {
             out.fill(0.0);
+            return;
+        }
+        if range.len() <= DIRECT_MAPS {
+            // A few maps (one band of wavelengths): each row's sum over each footprint's columns, then
+            // the rows in order, instead of the prefix sums at every edge (dozens of short segments).
+            let (l, maps) = (range.len(), &maps[range]);
+            let terms = &mut self.prefix[..n * l];
+            terms
+                .par_chunks_mut(l)
+                .zip(mono.par_chunks(n))
+                .enumerate()
+                .for_each(|(i, (terms, row))| {
+                    for (t, map) in terms.iter_mut().zip(maps) {
+                        let (a, b) = map.footprint;
+                        *t = if (a..b).contains(&i) {
+                            sum_f64(&row[a..b])
+                        } else {
+                            0.0
+                        };
+                    }
+                });
+            for (k, energy) in out.iter_mut().enumerate() {
+                *energy = terms.chunks_exact(l).map(|t| t[k]).sum();
+            }
             return;
         }
         self.prefix
