@@ -1,6 +1,6 @@
 //! The chromatic PSF from one monochromatic PSF (Ritschel et al. 2009, *Temporal Glare*, §5).
 //! With the eye's chromatic aberration each band of wavelengths has its own monochromatic PSF, summed
-//! by [`ScaledChromatic::accumulate_band`] (see [`crate::spectral::lca`]); the rule below holds per band.
+//! by [`ScaledChromatic::accumulate_bands`] (see [`crate::spectral::lca`]); the rule below holds per band.
 //!
 //! The mono PSF F₀ is computed at λ₀ on an angular grid of spacing λ₀/L. At λ the pattern is
 //!   F_λ(x) = s²·F₀(s·x),   s = λ₀/λ,
@@ -134,7 +134,7 @@ impl ScaledChromatic {
         self.rows(parts, xyz, None);
     }
 
-    /// Turns the XYZ planes summed by [`ScaledChromatic::accumulate_band`] into RGB in place, divided by
+    /// Turns the XYZ planes summed by [`ScaledChromatic::accumulate_bands`] into RGB in place, divided by
     /// the bands' total luminance (all zero stays zero).
     pub fn finish_bands(&self, planes: &mut [Vec<f32>; 3], luminance: f64) {
         let inv = if luminance > 0.0 {
