@@ -184,13 +184,14 @@ pub struct PsfPlans {
 }
 
 /// The bands transformed before each pass that adds them to the XYZ planes. Each pass reads and writes
-/// the three planes once; one pass per band was about a quarter of the banded PSF's time at 512².
+/// the three planes once; with one pass per band the rescale was 28 % of the banded PSF's profile at
+/// 512², and four bands a pass made the 32-λ RGB PSF 10–20 % faster (README, Performance).
 pub const BAND_BATCH: usize = 4;
 
 /// The largest grid side whose bands are transformed two at a time. Below it a band's passes are short
 /// enough that joining them, band after band, keeps two threads from sharing the work (the PSF frame's
 /// two-thread speed-up was 1.13× at 256² with one band at a time); above it one band fills both
-/// threads, and a second lane would cost 48 B per sample for nothing.
+/// threads, and a second lane would cost 32 B per sample for nothing.
 pub const PAIRED_BANDS_MAX_N: usize = 512;
 
 /// What one band needs of its own: the FFT and its work grid, the phase factors and the chromatic

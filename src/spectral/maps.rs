@@ -148,6 +148,9 @@ impl Footprints {
             out.fill(0.0);
             return;
         }
+        if range.is_empty() {
+            return;
+        }
         if range.len() <= DIRECT_MAPS {
             // A few maps (one band of wavelengths): each row's sum over each footprint's columns, then
             // the rows in order, instead of the prefix sums at every edge (dozens of short segments).
