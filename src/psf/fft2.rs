@@ -50,9 +50,9 @@ impl Fft2 {
             .for_each(|(rows, scratch)| fft.process_with_scratch(rows, scratch));
     }
 
-    /// Rows, transpose, rows: leaves the spectrum transposed in `self.transposed` (element [l, k] is
-    /// F[k, l]). Rows of `data` outside `live` are taken as zero: they are neither transformed nor read.
-    fn transform_transposed(&mut self, data: &mut [Complex32], live: (usize, usize)) {
+    /// The first pass: the rows of `data` inside `live` (clamped to the grid, which it returns)
+    /// transformed in place, in parallel.
+    fn live_rows(&mut self, data: &mut [Complex32], live: (usize, usize)) -> (usize, usize) {
         let n = self.n;
         assert_eq!(
             data.len(),
@@ -67,6 +67,14 @@ impl Fft2 {
             &mut data[live.0 * n..live.1 * n],
             n,
         );
+        live
+    }
+
+    /// Rows, transpose, rows: leaves the spectrum transposed in `self.transposed` (element [l, k] is
+    /// F[k, l]). Rows of `data` outside `live` are taken as zero: they are neither transformed nor read.
+    fn transform_transposed(&mut self, data: &mut [Complex32], live: (usize, usize)) {
+        let n = self.n;
+        let live = self.live_rows(data, live);
         // The columns: each task gathers TILE of them into rows of `transposed` and transforms them while
         // they are in cache.
         let fft = self.fft.as_ref();
@@ -161,19 +169,13 @@ impl Fft2 {
     ) -> f64 {
         let n = self.n;
         let h = n / 2;
-        assert!(
-            data.len() == n * n && power.len() == n * n,
-            "Fft2 of side {n} given {} samples and {} outputs",
-            data.len(),
+        assert_eq!(
+            power.len(),
+            n * n,
+            "Fft2 of side {n} given {} outputs",
             power.len()
         );
-        let live = (live.0.min(n), live.1.min(n).max(live.0.min(n)));
-        Self::rows(
-            self.fft.as_ref(),
-            &mut self.scratch,
-            &mut data[live.0 * n..live.1 * n],
-            n,
-        );
+        let live = self.live_rows(data, live);
         let (fft, src) = (self.fft.as_ref(), &*data);
         let (t_first, t_last) = self.transposed.split_at_mut((n - h) * n);
         let (p_first, p_last) = power.split_at_mut(h * n);
