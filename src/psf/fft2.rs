@@ -106,34 +106,6 @@ impl Fft2 {
         live: (usize, usize),
         power: &mut [f32],
     ) -> f64 {
-        self.power_into(data, live, power, false)
-    }
-
-    /// [`Fft2::power_centred`] transposed: `power` gets row (l + N/2) mod N, column (k + N/2) mod N =
-    /// |F[k, l]|², i.e. the centred power spectrum's transpose, with the same sum. It skips the strided
-    /// last transpose (each output row is one contiguous row of the transposed spectrum, shifted), so a
-    /// caller whose next step is the same map on both axes (the scaled chromatic rescale) can work on the
-    /// transpose and turn it back once per frame.
-    pub fn power_centred_transposed(
-        &mut self,
-        data: &mut [Complex32],
-        live: (usize, usize),
-        power: &mut [f32],
-    ) -> f64 {
-        self.power_into(data, live, power, true)
-    }
-
-    /// The two power spectra: centred, or centred and `transposed`.
-    fn power_into(
-        &mut self,
-        data: &mut [Complex32],
-        live: (usize, usize),
-        power: &mut [f32],
-        transposed: bool,
-    ) -> f64 {
-        if transposed {
-            return self.power_transposed_fused(data, live, power);
-        }
         self.transform_transposed(data, live);
         let n = self.n;
         let h = n / 2;
@@ -156,12 +128,18 @@ impl Fft2 {
         })
     }
 
-    /// [`Fft2::power_centred_transposed`]: rows, then each task gathers [`TILE`] columns, transforms them
-    /// and squares them into their rows of `power` while they are in cache (output row (l + N/2) mod N
-    /// is transposed row l, shifted), instead of a second pass over the spectrum. Transposed rows
-    /// [0, N − N/2) fill power rows [N/2, N) and rows [N − N/2, N) fill [0, N/2): two runs of tasks. The
-    /// sum adds per-row sums in power-row order, as [`Fft2::fill_power`] does, so the bits are the same.
-    fn power_transposed_fused(
+    /// [`Fft2::power_centred`] transposed: `power` gets row (l + N/2) mod N, column (k + N/2) mod N =
+    /// |F[k, l]|², i.e. the centred power spectrum's transpose, with the same sum. It skips the strided
+    /// last transpose (each output row is one contiguous row of the transposed spectrum, shifted), so a
+    /// caller whose next step is the same map on both axes (the scaled chromatic rescale) can work on the
+    /// transpose and turn it back once per frame.
+    ///
+    /// After the rows, each task gathers [`TILE`] columns, transforms them and squares them into their
+    /// rows of `power` while they are in cache (output row (l + N/2) mod N is transposed row l, shifted),
+    /// instead of a second pass over the spectrum. Transposed rows [0, N − N/2) fill power rows
+    /// [N/2, N) and rows [N − N/2, N) fill [0, N/2): two runs of tasks. The sum adds per-row sums in
+    /// power-row order, as [`Fft2::fill_power`] does, so the bits are those of a separate pass.
+    pub fn power_centred_transposed(
         &mut self,
         data: &mut [Complex32],
         live: (usize, usize),
