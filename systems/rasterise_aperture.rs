@@ -1,13 +1,14 @@
 //! Reads `Optics`, `EyeGeometry`, the static map, `Pupil`, `Eyelid`, `Eyelash`, `LensParticle`,
-//! `VitreousParticle` and `Accommodation`; writes `ApertureGrid` (transmission, field, transmitted power,
-//! phase step) and `Warnings`.
+//! `VitreousParticle` and `Accommodation`; writes `ApertureGrid` (transmission, the field in frames that
+//! make the mono PSF, transmitted power, phase step) and `Warnings`.
 //!
 //! Every part multiplies its transmission into one pupil-plane grid (Ritschel et al. 2009, *Temporal Glare*): the pupil disc of the
 //! current diameter, the static map (fibres, cornea, retina, user image), the two lids (half-planes), the
 //! lashes (8-segment arcs), the lens particles at their grid-driven positions and the projected vitreous
 //! particles. Only the pupil's bounding box is written. Then the defocus phase φ = π ΔD r²/λ₀
-//! (ΔD = refractive error + the lens's accommodation defocus) makes the field P = t·exp(iφ); when the phase
-//! step between neighbouring samples exceeds π/2 a warning names the grid size that would sample it.
+//! (ΔD = refractive error + the lens's accommodation defocus) makes the field P = t·exp(iφ) (where
+//! `Optics::needs_mono`: its one reader is the mono PSF); when the phase step between neighbouring
+//! samples exceeds π/2 a warning names the grid size that would sample it.
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
@@ -55,6 +56,7 @@ pub fn rasterise_aperture(
         geometry: g,
         transmission: t,
         field,
+        field_rows,
         static_map,
         ..
     } = &mut *grid;
@@ -63,7 +65,8 @@ pub fn rasterise_aperture(
     // Only the last frame's box holds non-zero samples: clear its rows.
     let [p0, p1, ..] = grid_bbox_before;
     t[p0 * n..p1 * n].fill(0.0);
-    field[p0 * n..p1 * n].fill(Default::default());
+    field[field_rows.0 * n..field_rows.1 * n].fill(Default::default());
+    *field_rows = (0, 0);
     let replace = optics.user_image.is_some() && optics.image_mode == ImageMode::Replace;
     let bbox = if replace {
         [0, n, 0, n]
@@ -88,10 +91,14 @@ pub fn rasterise_aperture(
         .rim_phase_rad
         .map(|rim| (rim, optics.reference_nm, phase_radius));
     let a = phase_coefficient(defocus_d, optics.reference_nm, rim);
-    let BandLane {
-        phase_x, phase_y, ..
-    } = &mut plans.lane;
-    write_field(&g, t, a, bbox, phase_x, phase_y, field);
+    // The field at λ₀ is the mono PSF's input alone (the colour PSF's bands write their own).
+    if optics.needs_mono() {
+        let BandLane {
+            phase_x, phase_y, ..
+        } = &mut plans.lane;
+        write_field(&g, t, a, bbox, phase_x, phase_y, field);
+        *field_rows = (bbox[0], bbox[1]);
+    }
     let step = max_phase_step(a, phase_radius, dx);
     if step > std::f64::consts::FRAC_PI_2 && !warnings.phase_aliasing {
         warnings.phase_aliasing = true;

@@ -73,8 +73,12 @@ pub struct ApertureGrid {
     pub geometry: GridGeometry,
     /// Amplitude transmission t per sample, row-major, 0..=1.
     pub transmission: Vec<f32>,
-    /// Complex pupil field P = t·exp(iφ) per sample at the reference wavelength, row-major.
+    /// Complex pupil field P = t·exp(iφ) per sample at the reference wavelength, row-major: the mono
+    /// PSF's input, so written only in frames that make it (`Optics::needs_mono`), inside
+    /// `field_rows`, and zero elsewhere.
     pub field: Vec<Complex32>,
+    /// The rows [r0, r1) of `field` the last frame that wrote it wrote (cleared before the next write).
+    pub field_rows: (usize, usize),
     /// Transmission of the static parts (lens fibres, cornea and retina particles, a user image).
     pub static_map: Vec<f32>,
     /// Whether `static_map` has been drawn.
@@ -90,8 +94,8 @@ pub struct ApertureGrid {
     pub defocus_d: f64,
     /// Largest phase step between neighbouring samples inside the pupil this frame, radians.
     pub max_phase_step_rad: f64,
-    /// Rows and columns written this frame: [r0, r1, c0, c1]. Outside them `transmission` and `field`
-    /// are zero (the next frame clears only these rows; the PSF transforms only them).
+    /// Rows and columns written this frame: [r0, r1, c0, c1]. Outside them `transmission` is zero (the
+    /// next frame clears only these rows; the PSF transforms only them).
     pub bbox: [usize; 4],
 }
 
@@ -102,6 +106,7 @@ impl ApertureGrid {
             geometry: GridGeometry { n, width_mm },
             transmission: vec![0.0; n * n],
             field: vec![Complex32::new(0.0, 0.0); n * n],
+            field_rows: (0, 0),
             static_map: vec![1.0; n * n],
             static_ready: false,
             transmitted_mm2: 0.0,
