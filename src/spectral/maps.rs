@@ -109,8 +109,9 @@ pub(crate) struct Footprints {
     edges: Vec<usize>,
     /// Per map, the positions of its edges a and b in `edges`.
     at: Vec<(usize, usize)>,
-    /// Per row, the prefix sums of its segments (N × edges.len()).
-    prefix: Vec<f64>,
+    /// Per row, the prefix sums of its segments (N × edges.len()), or, for a few maps, each map's
+    /// footprint sum over the row (N × maps, at most [`DIRECT_MAPS`]).
+    row_sums: Vec<f64>,
 }
 
 impl Footprints {
@@ -128,8 +129,12 @@ impl Footprints {
                 (find(m.footprint.0), find(m.footprint.1))
             })
             .collect();
-        let prefix = vec![0.0; n * edges.len().max(DIRECT_MAPS)];
-        Self { edges, at, prefix }
+        let row_sums = vec![0.0; n * edges.len().max(DIRECT_MAPS)];
+        Self {
+            edges,
+            at,
+            row_sums,
+        }
     }
 
     /// The footprint energy of each map of `maps[range]` (in order) for this frame's `mono`, into `out`
@@ -155,7 +160,7 @@ impl Footprints {
             // A few maps (one band of wavelengths): each row's sum over each footprint's columns, then
             // the rows in order, instead of the prefix sums at every edge (dozens of short segments).
             let (l, maps) = (range.len(), &maps[range]);
-            let terms = &mut self.prefix[..n * l];
+            let terms = &mut self.row_sums[..n * l];
             terms
                 .par_chunks_mut(l)
                 .zip(mono.par_chunks(n))
@@ -175,7 +180,7 @@ impl Footprints {
             }
             return;
         }
-        self.prefix
+        self.row_sums
             .par_chunks_mut(e)
             .zip(mono.par_chunks(n))
             .for_each(|(prefix, row)| {
@@ -193,7 +198,7 @@ impl Footprints {
         {
             let (a, b) = map.footprint;
             *energy = (a..b)
-                .map(|i| self.prefix[i * e + eb] - self.prefix[i * e + ea])
+                .map(|i| self.row_sums[i * e + eb] - self.row_sums[i * e + ea])
                 .sum();
         }
     }
