@@ -4,7 +4,7 @@
 //! Convention: F[k, l] = Σₘ Σₙ P[m, n] exp(−2πi (k m + l n)/N), unnormalised, DC at [0, 0] (as rustfft).
 //! Parseval: Σ |F|² = N² Σ |P|².
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 use rustfft::num_complex::Complex32;
@@ -25,6 +25,15 @@ pub struct Fft2 {
     transposed: Vec<Complex32>,
     /// Per row, a partial sum of the power (for [`Fft2::power_centred`]).
     row_power: Vec<f64>,
+    /// Per pool thread, the rows and FFT scratch of one task of [`Fft2::power_centred_transposed`]
+    /// (see there).
+    staging: Vec<Mutex<Staging>>,
+}
+
+/// One task's [`TILE`] rows and FFT scratch, reused by every task that a thread runs.
+struct Staging {
+    rows: Vec<Complex32>,
+    scratch: Vec<Complex32>,
 }
 
 impl Fft2 {
@@ -34,12 +43,22 @@ impl Fft2 {
         // One more than the row blocks: the fused transposed pass splits the rows in two runs.
         let tasks = n.div_ceil(TILE) + 1;
         let scratch = vec![vec![Complex32::new(0.0, 0.0); fft.get_inplace_scratch_len()]; tasks];
+        let scratch_len = fft.get_inplace_scratch_len();
+        let staging = (0..rayon::current_num_threads().max(1))
+            .map(|_| {
+                Mutex::new(Staging {
+                    rows: vec![Complex32::new(0.0, 0.0); TILE * n],
+                    scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
+                })
+            })
+            .collect();
         Self {
             n,
             fft,
             scratch,
             transposed: vec![Complex32::new(0.0, 0.0); n * n],
             row_power: vec![0.0; n],
+            staging,
         }
     }
 
@@ -139,6 +158,13 @@ impl Fft2 {
     /// instead of a second pass over the spectrum. Transposed rows [0, N − N/2) fill power rows
     /// [N/2, N) and rows [N − N/2, N) fill [0, N/2): two runs of tasks. The sum adds per-row sums in
     /// power-row order, as [`Fft2::fill_power`] does, so the bits are those of a separate pass.
+    ///
+    /// A task's gathered columns are not needed after it, so each pool thread gathers them into its own
+    /// staging rows (`TILE` × N, reused, so they stay in the core's cache) instead of a slice of the
+    /// N × N transposed plane, whose zero fill and first writes otherwise go to memory every band (the
+    /// fill was 6 % of a 512² glare frame's samples under `perf`). A task that finds its thread's rows
+    /// taken (a thread outside the pool the plan was made in) uses its slice of the plane as before;
+    /// the transform and the bits are the same either way.
     pub fn power_centred_transposed(
         &mut self,
         data: &mut [Complex32],
@@ -154,7 +180,7 @@ impl Fft2 {
             power.len()
         );
         let live = self.live_rows(data, live);
-        let (fft, src) = (self.fft.as_ref(), &*data);
+        let (fft, src, staging) = (self.fft.as_ref(), &*data, &self.staging);
         let (t_first, t_last) = self.transposed.split_at_mut((n - h) * n);
         let (p_first, p_last) = power.split_at_mut(h * n);
         let (s_first, s_last) = self.row_power.split_at_mut(h);
@@ -162,6 +188,17 @@ impl Fft2 {
             .chain(power_run(n, n - h, t_last, p_first, s_first))
             .zip(self.scratch.par_iter_mut())
             .for_each(|((j0, rows, out, sums), scratch)| {
+                let slot = rayon::current_thread_index()
+                    .and_then(|i| staging.get(i))
+                    .and_then(|s| s.try_lock().ok());
+                let mut slot = slot;
+                let (rows, scratch) = match slot.as_deref_mut() {
+                    Some(Staging {
+                        rows: own,
+                        scratch: own_scratch,
+                    }) => (&mut own[..rows.len()], &mut own_scratch[..]),
+                    None => (rows, &mut scratch[..]),
+                };
                 transpose_block(src, rows, n, j0, live);
                 fft.process_with_scratch(rows, scratch);
                 for ((out, src), sum) in out
@@ -369,6 +406,25 @@ mod tests {
                 (total_t - total_cut).abs() <= 1e-9 * total_cut,
                 "n {n}: {total_t} vs {total_cut}"
             );
+        }
+    }
+
+    #[test]
+    fn the_threads_staging_rows_change_no_bit() {
+        // Inside a pool each task gathers into its thread's staging rows; outside (this test's thread)
+        // into its slice of the plane.
+        for n in [18, 64, 100] {
+            let mut fft = Fft2::new(n);
+            let (mut outside, mut inside) = (vec![0f32; n * n], vec![0f32; n * n]);
+            let t_out = fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut outside);
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(2)
+                .build()
+                .unwrap();
+            let t_in = pool
+                .install(|| fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut inside));
+            assert_eq!(outside, inside, "n {n}");
+            assert_eq!(t_out, t_in, "n {n}");
         }
     }
 
