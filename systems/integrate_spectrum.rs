@@ -16,10 +16,13 @@
 use bevy_ecs::prelude::*;
 
 use crate::aperture::ApertureGrid;
-use crate::aperture::field::{max_phase_step, phase_coefficient, write_field};
+use crate::aperture::field::{
+    field_rows, max_phase_step, phase_coefficient, phase_factors, write_field,
+};
 use crate::config::{Chromatic, ImageMode};
 use crate::eye::resources::Warnings;
 use crate::psf::fft2::transpose_parallel;
+use rustfft::num_complex::Complex32;
 use std::ops::Range;
 
 use crate::psf::{BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance};
@@ -203,17 +206,13 @@ fn one_band(grid: &ApertureGrid, band: &Band, lane: &mut BandLane, mono: &mut [f
     } = lane;
     let g = grid.geometry;
     let [r0, r1, ..] = grid.bbox;
-    // Rows outside the box stay untouched (the transform never reads them); the box's are rewritten whole.
-    write_field(
-        &g,
-        &grid.transmission,
-        band.a,
-        grid.bbox,
-        phase_x,
-        phase_y,
-        work,
-    );
-    let total = fft.power_centred_transposed(work, (r0, r1), mono);
+    // Rows outside the box stay untouched (the transform never reads them); the box's are rewritten whole,
+    // each task's just before its row transforms.
+    phase_factors(&g, band.a, phase_x, phase_y);
+    let (t, bbox, factors) = (&grid.transmission, grid.bbox, (&phase_x[..], &phase_y[..]));
+    let fill =
+        |first: usize, rows: &mut [Complex32]| field_rows(t, g.n, bbox, factors, first, rows);
+    let total = fft.power_centred_transposed_of(work, (r0, r1), mono, &fill);
     scaled.band_gains(band.samples.clone(), mono, total)
 }
 

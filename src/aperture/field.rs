@@ -34,7 +34,17 @@ pub fn write_field(
     out: &mut [Complex32],
 ) {
     let n = grid.n;
-    let h = n as f64 / 2.0;
+    phase_factors(grid, a, ex, ey);
+    let (ex, ey) = (&*ex, &*ey);
+    out[bbox[0] * n..bbox[1] * n]
+        .par_chunks_mut(n)
+        .enumerate()
+        .for_each(|(k, row)| field_rows(t, n, bbox, (ex, ey), bbox[0] + k, row));
+}
+
+/// The factors exp(i a u²) of the columns and rows (u the sample's position in mm) into `ex` and `ey`.
+pub fn phase_factors(grid: &GridGeometry, a: f64, ex: &mut [Complex32], ey: &mut [Complex32]) {
+    let h = grid.n as f64 / 2.0;
     let dx = grid.spacing_mm();
     for (k, (x, y)) in ex.iter_mut().zip(ey.iter_mut()).enumerate() {
         let u = (k as f64 - h) * dx;
@@ -42,18 +52,28 @@ pub fn write_field(
         *x = z;
         *y = z;
     }
-    let ex = &*ex;
-    out[bbox[0] * n..bbox[1] * n]
-        .par_chunks_mut(n)
-        .zip(t[bbox[0] * n..bbox[1] * n].par_chunks(n))
-        .zip(&ey[bbox[0]..bbox[1]])
-        .for_each(|((out_row, t_row), &row_phase)| {
-            out_row[..bbox[2]].fill(Complex32::new(0.0, 0.0));
-            out_row[bbox[3]..].fill(Complex32::new(0.0, 0.0));
-            for c in bbox[2]..bbox[3] {
-                out_row[c] = ex[c] * row_phase * t_row[c];
-            }
-        });
+}
+
+/// The field's rows `first`, `first` + 1, … (as many as `rows` holds, N samples each, all inside
+/// `bbox`'s rows) from the transmission `t` of a side-`n` grid and the factors of [`phase_factors`]:
+/// zero outside `bbox`'s columns.
+pub fn field_rows(
+    t: &[f32],
+    n: usize,
+    bbox: [usize; 4],
+    (ex, ey): (&[Complex32], &[Complex32]),
+    first: usize,
+    rows: &mut [Complex32],
+) {
+    for (k, out_row) in rows.chunks_exact_mut(n).enumerate() {
+        let r = first + k;
+        let (t_row, row_phase) = (&t[r * n..(r + 1) * n], ey[r]);
+        out_row[..bbox[2]].fill(Complex32::new(0.0, 0.0));
+        out_row[bbox[3]..].fill(Complex32::new(0.0, 0.0));
+        for c in bbox[2]..bbox[3] {
+            out_row[c] = ex[c] * row_phase * t_row[c];
+        }
+    }
 }
 
 /// The largest phase step between neighbouring samples inside a pupil of radius `radius_mm` for φ = a r²:

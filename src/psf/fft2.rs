@@ -30,6 +30,9 @@ pub struct Fft2 {
     staging: Vec<Mutex<Staging>>,
 }
 
+/// Writes the rows of a task (the first is the given grid row) before they are transformed.
+pub type RowFill<'a> = dyn Fn(usize, &mut [Complex32]) + Sync + 'a;
+
 /// One task's [`TILE`] rows and FFT scratch, reused by every task that a thread runs.
 struct Staging {
     rows: Vec<Complex32>,
@@ -62,16 +65,40 @@ impl Fft2 {
         }
     }
 
-    /// The 1-D transform of every row of `data`, rows in parallel.
-    fn rows(fft: &dyn Fft<f32>, scratch: &mut [Vec<Complex32>], data: &mut [Complex32], n: usize) {
+    /// The 1-D transform of every row of `data` (whose first row is row `first` of the grid), rows in
+    /// parallel; each task of [`TILE`] rows first has `fill` (where given) write them, so they are
+    /// transformed while in cache.
+    fn rows(
+        fft: &dyn Fft<f32>,
+        scratch: &mut [Vec<Complex32>],
+        data: &mut [Complex32],
+        (n, first): (usize, usize),
+        fill: Option<&RowFill<'_>>,
+    ) {
         data.par_chunks_mut(TILE * n)
             .zip(scratch.par_iter_mut())
-            .for_each(|(rows, scratch)| fft.process_with_scratch(rows, scratch));
+            .enumerate()
+            .for_each(|(task, (rows, scratch))| {
+                if let Some(fill) = fill {
+                    fill(first + task * TILE, rows);
+                }
+                fft.process_with_scratch(rows, scratch)
+            });
     }
 
     /// The first pass: the rows of `data` inside `live` (clamped to the grid, which it returns)
     /// transformed in place, in parallel.
     fn live_rows(&mut self, data: &mut [Complex32], live: (usize, usize)) -> (usize, usize) {
+        self.live_rows_filled(data, live, None)
+    }
+
+    /// [`Fft2::live_rows`], each task's rows written by `fill` first (see [`Fft2::rows`]).
+    fn live_rows_filled(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        fill: Option<&RowFill<'_>>,
+    ) -> (usize, usize) {
         let n = self.n;
         assert_eq!(
             data.len(),
@@ -84,7 +111,8 @@ impl Fft2 {
             self.fft.as_ref(),
             &mut self.scratch,
             &mut data[live.0 * n..live.1 * n],
-            n,
+            (n, live.0),
+            fill,
         );
         live
     }
@@ -171,6 +199,30 @@ impl Fft2 {
         live: (usize, usize),
         power: &mut [f32],
     ) -> f64 {
+        self.power_centred_transposed_filled(data, live, power, None)
+    }
+
+    /// [`Fft2::power_centred_transposed`] of the rows `live` that `fill(first row, rows)` writes into
+    /// `data`, each task's [`TILE`] rows just before its transform, while they are in cache (one pass
+    /// over the live rows instead of a pass that writes them and one that transforms them; the same
+    /// bits as writing them first).
+    pub fn power_centred_transposed_of(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        power: &mut [f32],
+        fill: &RowFill<'_>,
+    ) -> f64 {
+        self.power_centred_transposed_filled(data, live, power, Some(fill))
+    }
+
+    fn power_centred_transposed_filled(
+        &mut self,
+        data: &mut [Complex32],
+        live: (usize, usize),
+        power: &mut [f32],
+        fill: Option<&RowFill<'_>>,
+    ) -> f64 {
         let n = self.n;
         let h = n / 2;
         assert_eq!(
@@ -179,7 +231,7 @@ impl Fft2 {
             "Fft2 of side {n} given {} outputs",
             power.len()
         );
-        let live = self.live_rows(data, live);
+        let live = self.live_rows_filled(data, live, fill);
         let (fft, src, staging) = (self.fft.as_ref(), &*data, &self.staging);
         let (t_first, t_last) = self.transposed.split_at_mut((n - h) * n);
         let (p_first, p_last) = power.split_at_mut(h * n);
@@ -425,6 +477,25 @@ mod tests {
                 .install(|| fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut inside));
             assert_eq!(outside, inside, "n {n}");
             assert_eq!(t_out, t_in, "n {n}");
+        }
+    }
+
+    #[test]
+    fn rows_written_task_by_task_change_no_bit() {
+        for n in [18, 40, 64] {
+            let (r0, r1) = (2, n - 3);
+            let source = field(n);
+            let mut written = source.clone();
+            let (mut first, mut fused) = (vec![0f32; n * n], vec![0f32; n * n]);
+            let mut fft = Fft2::new(n);
+            let t_first = fft.power_centred_transposed(&mut written, (r0, r1), &mut first);
+            let fill = |row: usize, rows: &mut [Complex32]| {
+                rows.copy_from_slice(&source[row * n..row * n + rows.len()]);
+            };
+            let mut data = vec![Complex32::new(7.0, 7.0); n * n];
+            let t_fused = fft.power_centred_transposed_of(&mut data, (r0, r1), &mut fused, &fill);
+            assert_eq!(first, fused, "n {n}");
+            assert_eq!(t_first, t_fused, "n {n}");
         }
     }
 
