@@ -45,8 +45,8 @@ impl Fft2 {
         let fft = FftPlanner::new().plan_fft_forward(n);
         // One more than the row blocks: the fused transposed pass splits the rows in two runs.
         let tasks = n.div_ceil(TILE) + 1;
-        let scratch = vec![vec![Complex32::new(0.0, 0.0); fft.get_inplace_scratch_len()]; tasks];
         let scratch_len = fft.get_inplace_scratch_len();
+        let scratch = vec![vec![Complex32::new(0.0, 0.0); scratch_len]; tasks];
         let staging = (0..rayon::current_num_threads().max(1))
             .map(|_| {
                 Mutex::new(Staging {
@@ -240,10 +240,9 @@ impl Fft2 {
             .chain(power_run(n, n - h, t_last, p_first, s_first))
             .zip(self.scratch.par_iter_mut())
             .for_each(|((j0, rows, out, sums), scratch)| {
-                let slot = rayon::current_thread_index()
+                let mut slot = rayon::current_thread_index()
                     .and_then(|i| staging.get(i))
                     .and_then(|s| s.try_lock().ok());
-                let mut slot = slot;
                 let (rows, scratch) = match slot.as_deref_mut() {
                     Some(Staging {
                         rows: own,
