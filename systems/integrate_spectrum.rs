@@ -212,7 +212,7 @@ fn one_band(grid: &ApertureGrid, band: &Band, lane: &mut BandLane, mono: &mut [f
     let (t, bbox, factors) = (&grid.transmission, grid.bbox, (&phase_x[..], &phase_y[..]));
     let fill =
         |first: usize, rows: &mut [Complex32]| field_rows(t, g.n, bbox, factors, first, rows);
-    let total = fft.power_centred_transposed_of(work, (r0, r1), mono, &fill);
+    let total = fft.power_centred_transposed(work, (r0, r1), mono, Some(&fill));
     scaled.band_gains(band.samples.clone(), mono, total)
 }
 

@@ -87,13 +87,9 @@ impl Fft2 {
     }
 
     /// The first pass: the rows of `data` inside `live` (clamped to the grid, which it returns)
-    /// transformed in place, in parallel.
-    fn live_rows(&mut self, data: &mut [Complex32], live: (usize, usize)) -> (usize, usize) {
-        self.live_rows_filled(data, live, None)
-    }
-
-    /// [`Fft2::live_rows`], each task's rows written by `fill` first (see [`Fft2::rows`]).
-    fn live_rows_filled(
+    /// transformed in place, in parallel, each task's rows written by `fill` first where given (see
+    /// [`Fft2::rows`]).
+    fn live_rows(
         &mut self,
         data: &mut [Complex32],
         live: (usize, usize),
@@ -121,7 +117,7 @@ impl Fft2 {
     /// F[k, l]). Rows of `data` outside `live` are taken as zero: they are neither transformed nor read.
     fn transform_transposed(&mut self, data: &mut [Complex32], live: (usize, usize)) {
         let n = self.n;
-        let live = self.live_rows(data, live);
+        let live = self.live_rows(data, live, None);
         // The columns: each task gathers TILE of them into rows of `transposed` and transforms them while
         // they are in cache.
         let fft = self.fft.as_ref();
@@ -193,30 +189,12 @@ impl Fft2 {
     /// fill was 6 % of a 512² glare frame's samples under `perf`). A task that finds its thread's rows
     /// taken (a thread outside the pool the plan was made in) uses its slice of the plane as before;
     /// the transform and the bits are the same either way.
+    ///
+    /// With `fill`, the rows `live` are first written into `data` by `fill(first row, rows)`, each
+    /// task's [`TILE`] rows just before its transform, while they are in cache (one pass over the live
+    /// rows instead of a pass that writes them and one that transforms them; the same bits as writing
+    /// them first). Without, they are taken as `data` holds them.
     pub fn power_centred_transposed(
-        &mut self,
-        data: &mut [Complex32],
-        live: (usize, usize),
-        power: &mut [f32],
-    ) -> f64 {
-        self.power_centred_transposed_filled(data, live, power, None)
-    }
-
-    /// [`Fft2::power_centred_transposed`] of the rows `live` that `fill(first row, rows)` writes into
-    /// `data`, each task's [`TILE`] rows just before its transform, while they are in cache (one pass
-    /// over the live rows instead of a pass that writes them and one that transforms them; the same
-    /// bits as writing them first).
-    pub fn power_centred_transposed_of(
-        &mut self,
-        data: &mut [Complex32],
-        live: (usize, usize),
-        power: &mut [f32],
-        fill: &RowFill<'_>,
-    ) -> f64 {
-        self.power_centred_transposed_filled(data, live, power, Some(fill))
-    }
-
-    fn power_centred_transposed_filled(
         &mut self,
         data: &mut [Complex32],
         live: (usize, usize),
@@ -231,7 +209,7 @@ impl Fft2 {
             "Fft2 of side {n} given {} outputs",
             power.len()
         );
-        let live = self.live_rows_filled(data, live, fill);
+        let live = self.live_rows(data, live, fill);
         let (fft, src, staging) = (self.fft.as_ref(), &*data, &self.staging);
         let (t_first, t_last) = self.transposed.split_at_mut((n - h) * n);
         let (p_first, p_last) = power.split_at_mut(h * n);
@@ -438,8 +416,12 @@ mod tests {
             let mut power = vec![0f32; n * n];
             let total = Fft2::new(n).power_centred(&mut field(n), (0, n), &mut power);
             let mut transposed = vec![0f32; n * n];
-            let total_t =
-                Fft2::new(n).power_centred_transposed(&mut field(n), (2, n - 1), &mut transposed);
+            let total_t = Fft2::new(n).power_centred_transposed(
+                &mut field(n),
+                (2, n - 1),
+                &mut transposed,
+                None,
+            );
             let mut cut = field(n);
             for (i, v) in cut.iter_mut().enumerate() {
                 if !(2..n - 1).contains(&(i / n)) {
@@ -467,13 +449,14 @@ mod tests {
         for n in [18, 64, 100] {
             let mut fft = Fft2::new(n);
             let (mut outside, mut inside) = (vec![0f32; n * n], vec![0f32; n * n]);
-            let t_out = fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut outside);
+            let t_out = fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut outside, None);
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(2)
                 .build()
                 .unwrap();
-            let t_in = pool
-                .install(|| fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut inside));
+            let t_in = pool.install(|| {
+                fft.power_centred_transposed(&mut field(n), (3, n - 2), &mut inside, None)
+            });
             assert_eq!(outside, inside, "n {n}");
             assert_eq!(t_out, t_in, "n {n}");
         }
@@ -487,12 +470,13 @@ mod tests {
             let mut written = source.clone();
             let (mut first, mut fused) = (vec![0f32; n * n], vec![0f32; n * n]);
             let mut fft = Fft2::new(n);
-            let t_first = fft.power_centred_transposed(&mut written, (r0, r1), &mut first);
+            let t_first = fft.power_centred_transposed(&mut written, (r0, r1), &mut first, None);
             let fill = |row: usize, rows: &mut [Complex32]| {
                 rows.copy_from_slice(&source[row * n..row * n + rows.len()]);
             };
             let mut data = vec![Complex32::new(7.0, 7.0); n * n];
-            let t_fused = fft.power_centred_transposed_of(&mut data, (r0, r1), &mut fused, &fill);
+            let t_fused =
+                fft.power_centred_transposed(&mut data, (r0, r1), &mut fused, Some(&fill));
             assert_eq!(first, fused, "n {n}");
             assert_eq!(t_first, t_fused, "n {n}");
         }
