@@ -69,6 +69,7 @@
 //! flat (CIE's function is for white light).
 
 use glam::DMat3;
+use multiversion::multiversion;
 use rayon::prelude::*;
 
 use crate::psf::airy::airy;
@@ -329,16 +330,15 @@ impl WideModel {
         let last = (u.n - 1) as f64;
         let start = first.max(partition_point(below_90, |j| x(j) < 0.0));
         let end = partition_point(below_90, |j| x(j) <= last).max(start);
-        let run = out[start..end]
-            .iter_mut()
-            .zip(&self.ln_sin[start..end])
-            .zip(&self.obliquity[start..end]);
-        for ((o, &ln_sin), &obliquity) in run {
-            let x = offset + ln_sin * inv_step;
-            let i = (x as usize).min(u.n - 2);
-            let f = x - i as f64;
-            *o += scale * (h[i] * (1.0 - f) + h[i + 1] * f) * obliquity;
-        }
+        add_scaled_table(
+            h,
+            offset,
+            inv_step,
+            scale,
+            &self.ln_sin[start..end],
+            &self.obliquity[start..end],
+            &mut out[start..end],
+        );
     }
 
     /// The fill F on the axis: max(0, G − M) from [`FILL_FROM_DEG`] on, with M = `modelled`, the
@@ -412,6 +412,30 @@ impl WideModel {
                 }
                 *energy = *structures + fill.energy;
             });
+    }
+}
+
+/// out[k] += scale · h(x) · obliquity[k] for x = offset + ln_sin[k] · inv_step, h linear between its
+/// samples: one disc's pattern over its run, where every 0 ≤ x ≤ h.len() − 1. Compiled per CPU feature
+/// set so that the table reads become vector gathers (the operations and their order are the scalar
+/// loop's, so every build gives the same bits); the index is an i32, which a vector converts directly.
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn add_scaled_table(
+    h: &[f64],
+    offset: f64,
+    inv_step: f64,
+    scale: f64,
+    ln_sin: &[f64],
+    obliquity: &[f64],
+    out: &mut [f64],
+) {
+    assert!(h.len() >= 2 && h.len() < i32::MAX as usize);
+    let top = h.len() - 2;
+    for ((o, &ln_sin), &obliquity) in out.iter_mut().zip(ln_sin).zip(obliquity) {
+        let x = offset + ln_sin * inv_step;
+        let i = ((x as i32).max(0) as usize).min(top);
+        let f = x - i as f64;
+        *o += scale * (h[i] * (1.0 - f) + h[i + 1] * f) * obliquity;
     }
 }
 
