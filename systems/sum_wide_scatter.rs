@@ -12,7 +12,7 @@ use bevy_ecs::system::SystemParam;
 use crate::aperture::open_area_mm2;
 use crate::eye::components::{Eyelid, LensParticle, Pupil, StaticParticle, VitreousParticle};
 use crate::psf::WidePsf;
-use crate::psf::scatterers::{RadiusBins, Scatterer};
+use crate::psf::scatterers::{RadiusBins, Scatterer, SortedDiscs};
 
 /// The parts that scatter into the wide part: the one pupil, the lids and every particle.
 #[derive(SystemParam)]
@@ -26,8 +26,14 @@ pub struct ScatteringParts<'w, 's> {
 
 impl ScatteringParts<'_, '_> {
     /// Every particle inside the open pupil, summed into radius bins and listed one per bin in `out`;
-    /// returns the pupil radius and the pupil's area open between the lids, mm and mm².
-    fn collect(&self, bins: &mut RadiusBins, out: &mut Vec<Scatterer>) -> (f64, f64) {
+    /// returns the pupil radius and the pupil's area open between the lids, mm and mm². The static
+    /// particles are read from `statics`, which is made from them the first time (they never change).
+    fn collect(
+        &self,
+        statics: &mut SortedDiscs,
+        bins: &mut RadiusBins,
+        out: &mut Vec<Scatterer>,
+    ) -> (f64, f64) {
         let radius = self.pupil.as_ref().map_or(0.0, |p| 0.5 * p.diameter_mm);
         let (upper, lower) = Eyelid::edges(self.lids.iter());
         let (top, bottom) = (
@@ -35,11 +41,14 @@ impl ScatteringParts<'_, '_> {
             lower.unwrap_or(f64::NEG_INFINITY),
         );
         let open = |c: glam::DVec2| c.length() < radius && c.y < top && c.y > bottom;
-        let statics = self
-            .statics
-            .iter()
-            .filter(|p| open(p.centre_mm))
-            .map(|p| Scatterer::disc(p.radius_mm, p.transmittance));
+        if !statics.ready {
+            *statics = SortedDiscs::new(
+                self.statics
+                    .iter()
+                    .map(|p| (p.centre_mm, p.radius_mm, p.transmittance)),
+            );
+        }
+        statics.add_open(bins, radius, top, bottom);
         let lens = self
             .lens
             .iter()
@@ -50,10 +59,7 @@ impl ScatteringParts<'_, '_> {
             .iter()
             .filter(|p| open(p.centre_mm))
             .map(|p| Scatterer::disc(p.projected_radius_mm, p.transmittance));
-        statics
-            .chain(lens)
-            .chain(vitreous)
-            .for_each(|s| bins.add(s));
+        lens.chain(vitreous).for_each(|s| bins.add(s));
         bins.drain_into(out);
         (radius, open_area_mm2(radius, upper, lower))
     }
@@ -66,6 +72,7 @@ pub fn make_wide_fill(mut wide: ResMut<WidePsf>, parts: ScatteringParts) {
         fill,
         bins,
         scatterers,
+        statics,
         ..
     } = &mut *wide;
     let Some(model) = model.as_ref() else {
@@ -75,7 +82,7 @@ pub fn make_wide_fill(mut wide: ResMut<WidePsf>, parts: ScatteringParts) {
         return;
     }
     // From the parts alone (the aperture is not drawn in a skipped frame).
-    let (radius, open_mm2) = parts.collect(bins, scatterers);
+    let (radius, open_mm2) = parts.collect(statics, bins, scatterers);
     let mut modelled = vec![0.0; model.axis.n];
     model.structures(3, scatterers, radius, open_mm2, true, &mut modelled);
     *fill = Some(model.fill(&modelled));
@@ -89,10 +96,11 @@ pub fn sum_wide_scatter(mut wide: ResMut<WidePsf>, parts: ScatteringParts) {
         frame,
         bins,
         scatterers,
+        statics,
     } = &mut *wide;
     let (Some(model), Some(fill)) = (model.as_ref(), fill.as_ref()) else {
         return;
     };
-    let (radius, open_mm2) = parts.collect(bins, scatterers);
+    let (radius, open_mm2) = parts.collect(statics, bins, scatterers);
     model.frame(scatterers, radius, open_mm2, fill, frame);
 }

@@ -32,7 +32,7 @@ use crate::error::Error;
 use crate::psf::czt::ScaledDft;
 use crate::psf::fft2::Fft2;
 use crate::psf::gsf::Gsf;
-use crate::psf::scatterers::{RadiusBins, Scatterer};
+use crate::psf::scatterers::{RadiusBins, Scatterer, SortedDiscs};
 use crate::psf::wide::{Fill, Halo, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
 use crate::spectral::lca::{Band, chromatic_defocus_d};
@@ -272,6 +272,8 @@ pub struct WidePsf {
     pub bins: RadiusBins,
     /// This frame's scatterers, one per radius bin (a work list).
     pub scatterers: Vec<Scatterer>,
+    /// The static particles sorted by distance from the axis, made on the first frame.
+    pub statics: SortedDiscs,
 }
 
 impl WidePsf {

@@ -69,12 +69,18 @@ impl RadiusBins {
         if s.radius_mm <= 0.0 {
             return;
         }
+        let slot = (bin_key(s.radius_mm) - KEY_RANGE.0) as usize;
+        self.add_to(slot, [s.radius_mm * s.scatter_mm2, s.scatter_mm2]);
+    }
+
+    /// Adds a · scatter and scatter to bin `slot` (a key minus `KEY_RANGE.0`).
+    fn add_to(&mut self, slot: usize, [a_scatter, scatter]: [f64; 2]) {
         if self.sums.is_empty() {
             self.sums = vec![[0.0; 2]; (KEY_RANGE.1 - KEY_RANGE.0 + 1) as usize];
         }
-        let bin = &mut self.sums[(bin_key(s.radius_mm) - KEY_RANGE.0) as usize];
-        bin[0] += s.radius_mm * s.scatter_mm2;
-        bin[1] += s.scatter_mm2;
+        let bin = &mut self.sums[slot];
+        bin[0] += a_scatter;
+        bin[1] += scatter;
     }
 
     /// Writes one scatterer per non-empty bin to `out` in radius order (its scatter-weighted mean radius
@@ -89,6 +95,59 @@ impl RadiusBins {
                 });
             }
             *bin = [0.0; 2];
+        }
+    }
+}
+
+/// The static particles' scatterers (the cornea's and retina's: they never move or change once
+/// spawned), each with its bin, sorted once by distance from the axis, so that a frame visits only those
+/// inside its pupil (a prefix, found by bisection) instead of every one: most lie outside a 4 mm pupil.
+#[derive(Clone, Debug, Default)]
+pub struct SortedDiscs {
+    /// In order of |centre|.
+    discs: Vec<SortedDisc>,
+    /// Whether `discs` was made (it may be made empty).
+    pub ready: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct SortedDisc {
+    /// |centre|, mm.
+    distance_mm: f64,
+    /// The centre's y, mm (the lids' test).
+    y_mm: f64,
+    /// Index of its bin in [`RadiusBins`].
+    slot: u32,
+    /// a (1 − t)² π a² and (1 − t)² π a².
+    sums: [f64; 2],
+}
+
+impl SortedDiscs {
+    /// Made from `(centre, radius, transmittance)` of every static particle (none of radius ≤ 0 kept).
+    pub fn new(parts: impl Iterator<Item = (glam::DVec2, f64, f64)>) -> Self {
+        let mut discs: Vec<SortedDisc> = parts
+            .filter_map(|(centre, radius, t)| {
+                let s = Scatterer::disc(radius, t);
+                (s.radius_mm > 0.0).then(|| SortedDisc {
+                    distance_mm: centre.length(),
+                    y_mm: centre.y,
+                    slot: (bin_key(s.radius_mm) - KEY_RANGE.0) as u32,
+                    sums: [s.radius_mm * s.scatter_mm2, s.scatter_mm2],
+                })
+            })
+            .collect();
+        discs.sort_by(|a, b| a.distance_mm.total_cmp(&b.distance_mm));
+        Self { discs, ready: true }
+    }
+
+    /// Adds to `bins` every disc closer to the axis than `radius_mm` whose centre lies strictly between
+    /// the lids' edges `bottom_mm` and `top_mm`: the test [`RadiusBins::add`]'s callers make per particle.
+    pub fn add_open(&self, bins: &mut RadiusBins, radius_mm: f64, top_mm: f64, bottom_mm: f64) {
+        let inside = self.discs.partition_point(|d| d.distance_mm < radius_mm);
+        for d in &self.discs[..inside] {
+            if d.y_mm < top_mm && d.y_mm > bottom_mm {
+                bins.add_to(d.slot as usize, d.sums);
+            }
         }
     }
 }
@@ -160,5 +219,47 @@ mod tests {
         // Drained: the next frame starts empty.
         bins.drain_into(&mut binned);
         assert!(binned.is_empty());
+    }
+
+    #[test]
+    fn sorted_discs_bin_what_the_particle_by_particle_test_bins() {
+        // Discs over ±5 mm (some of radius 0), unsorted; pupils and lids of several sizes.
+        let parts: Vec<(glam::DVec2, f64, f64)> = (0..4000)
+            .map(|i| {
+                let (u, v) = (((i * 7919) % 4000) as f64, ((i * 104_729) % 3989) as f64);
+                let centre = glam::DVec2::new(u / 400.0 - 5.0, v / 398.9 - 5.0);
+                let radius = if i % 97 == 0 {
+                    0.0
+                } else {
+                    0.002 + 0.00001 * (i % 50) as f64
+                };
+                (centre, radius, 0.2 + 0.6 * ((i * 31) % 11) as f64 / 11.0)
+            })
+            .collect();
+        let sorted = SortedDiscs::new(parts.iter().copied());
+        for (radius, top, bottom) in [
+            (2.0, f64::INFINITY, f64::NEG_INFINITY),
+            (3.1, 1.2, -2.5),
+            (0.0, f64::INFINITY, f64::NEG_INFINITY),
+            (9.0, -1.0, -1.5),
+        ] {
+            let mut oracle = RadiusBins::default();
+            for &(c, a, t) in &parts {
+                if c.length() < radius && c.y < top && c.y > bottom {
+                    oracle.add(Scatterer::disc(a, t));
+                }
+            }
+            let mut fast = RadiusBins::default();
+            sorted.add_open(&mut fast, radius, top, bottom);
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            oracle.drain_into(&mut want);
+            fast.drain_into(&mut got);
+            assert_eq!(want.len(), got.len(), "pupil {radius} mm");
+            for (w, g) in want.iter().zip(&got) {
+                assert!((w.radius_mm - g.radius_mm).abs() <= 1e-12 * w.radius_mm);
+                assert!((w.scatter_mm2 - g.scatter_mm2).abs() <= 1e-12 * w.scatter_mm2);
+            }
+        }
+        assert!(sorted.ready);
     }
 }
