@@ -6,6 +6,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use multiversion::multiversion;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
@@ -235,14 +236,7 @@ impl Fft2 {
                     .zip(rows.chunks_exact(n))
                     .zip(sums.iter_mut())
                 {
-                    // Columns c < h hold k = c + N − h, columns c ≥ h hold k = c − h.
-                    for (o, v) in out[..h].iter_mut().zip(&src[n - h..]) {
-                        *o = v.norm_sqr();
-                    }
-                    for (o, v) in out[h..].iter_mut().zip(&src[..n - h]) {
-                        *o = v.norm_sqr();
-                    }
-                    *sum = crate::util::sums::sum_f64(out);
+                    *sum = centred_power_row(src, h, out);
                 }
             });
         self.row_power.iter().sum()
@@ -298,6 +292,21 @@ pub fn transpose_parallel<T: Copy + Default + Send + Sync>(src: &[T], dst: &mut 
     dst.par_chunks_mut(TILE * n)
         .enumerate()
         .for_each(|(block, rows)| transpose_block(src, rows, n, block * TILE, (0, n)));
+}
+
+/// |v|² of the spectrum row `src` with its halves swapped into `out` (columns c < h hold k = c + N − h,
+/// columns c ≥ h hold k = c − h), and their sum ([`crate::util::sums::sum_f64`]). Compiled per CPU
+/// feature set: the same operations in the same order (Rust fuses no multiply-add), so the same bits.
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx512bw+avx512dq", "x86_64+avx2+fma"))]
+fn centred_power_row(src: &[Complex32], h: usize, out: &mut [f32]) -> f64 {
+    let n = src.len();
+    for (o, v) in out[..h].iter_mut().zip(&src[n - h..]) {
+        *o = v.norm_sqr();
+    }
+    for (o, v) in out[h..].iter_mut().zip(&src[..n - h]) {
+        *o = v.norm_sqr();
+    }
+    crate::util::sums::sum_f64(out)
 }
 
 /// Rows j0 … j0 + rows.len()/N of `src`ᵀ into `rows`, in square tiles of [`TILE`]. Source rows outside
