@@ -27,7 +27,8 @@ pub struct ScatteringParts<'w, 's> {
 impl ScatteringParts<'_, '_> {
     /// Every particle inside the open pupil, summed into radius bins and listed one per bin in `out`;
     /// returns the pupil radius and the pupil's area open between the lids, mm and mm². The static
-    /// particles are read from `statics`, which is made from them the first time (they never change).
+    /// particles are read from `statics`, made from them the first time (they never move) and again if
+    /// their count changes.
     fn collect(
         &self,
         statics: &mut SortedDiscs,
@@ -41,7 +42,7 @@ impl ScatteringParts<'_, '_> {
             lower.unwrap_or(f64::NEG_INFINITY),
         );
         let open = |c: glam::DVec2| c.length() < radius && c.y < top && c.y > bottom;
-        if !statics.ready {
+        if statics.made_from != Some(self.statics.iter().len()) {
             *statics = SortedDiscs::new(
                 self.statics
                     .iter()

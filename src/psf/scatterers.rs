@@ -106,8 +106,9 @@ impl RadiusBins {
 pub struct SortedDiscs {
     /// In order of |centre|.
     discs: Vec<SortedDisc>,
-    /// Whether `discs` was made (it may be made empty).
-    pub ready: bool,
+    /// How many particles `discs` was made from (None: not made yet); its user remakes it when the
+    /// particles' count differs.
+    pub made_from: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -124,7 +125,8 @@ struct SortedDisc {
 
 impl SortedDiscs {
     /// Made from `(centre, radius, transmittance)` of every static particle (none of radius ≤ 0 kept).
-    pub fn new(parts: impl Iterator<Item = (glam::DVec2, f64, f64)>) -> Self {
+    pub fn new(parts: impl ExactSizeIterator<Item = (glam::DVec2, f64, f64)>) -> Self {
+        let made_from = Some(parts.len());
         let mut discs: Vec<SortedDisc> = parts
             .filter_map(|(centre, radius, t)| {
                 let s = Scatterer::disc(radius, t);
@@ -137,7 +139,7 @@ impl SortedDiscs {
             })
             .collect();
         discs.sort_by(|a, b| a.distance_mm.total_cmp(&b.distance_mm));
-        Self { discs, ready: true }
+        Self { discs, made_from }
     }
 
     /// Adds to `bins` every disc closer to the axis than `radius_mm` whose centre lies strictly between
@@ -260,6 +262,6 @@ mod tests {
                 assert!((w.scatter_mm2 - g.scatter_mm2).abs() <= 1e-12 * w.scatter_mm2);
             }
         }
-        assert!(sorted.ready);
+        assert_eq!(sorted.made_from, Some(4000));
     }
 }
