@@ -55,6 +55,13 @@ fn bin_key(radius_mm: f64) -> i64 {
     ((radius_mm.ln() / BIN_RATIO.ln()).floor() as i64).clamp(KEY_RANGE.0, KEY_RANGE.1)
 }
 
+/// The bin of scatterer `s` (its key minus `KEY_RANGE.0`, an index of [`RadiusBins`]) and what it adds
+/// there: a (1 − t)² π a² and (1 − t)² π a².
+fn binned(s: &Scatterer) -> (usize, [f64; 2]) {
+    let slot = (bin_key(s.radius_mm) - KEY_RANGE.0) as usize;
+    (slot, [s.radius_mm * s.scatter_mm2, s.scatter_mm2])
+}
+
 /// Scatterers summed straight into the radius bins of [`for_each_bin`] (no sort: one pass per frame over
 /// tens of thousands of particles), then listed one per bin in radius order.
 #[derive(Clone, Debug, Default)]
@@ -69,11 +76,11 @@ impl RadiusBins {
         if s.radius_mm <= 0.0 {
             return;
         }
-        let slot = (bin_key(s.radius_mm) - KEY_RANGE.0) as usize;
-        self.add_to(slot, [s.radius_mm * s.scatter_mm2, s.scatter_mm2]);
+        let (slot, sums) = binned(&s);
+        self.add_to(slot, sums);
     }
 
-    /// Adds a · scatter and scatter to bin `slot` (a key minus `KEY_RANGE.0`).
+    /// Adds a · scatter and scatter to bin `slot` (see [`binned`]).
     fn add_to(&mut self, slot: usize, [a_scatter, scatter]: [f64; 2]) {
         if self.sums.is_empty() {
             self.sums = vec![[0.0; 2]; (KEY_RANGE.1 - KEY_RANGE.0 + 1) as usize];
@@ -130,11 +137,14 @@ impl SortedDiscs {
         let mut discs: Vec<SortedDisc> = parts
             .filter_map(|(centre, radius, t)| {
                 let s = Scatterer::disc(radius, t);
-                (s.radius_mm > 0.0).then(|| SortedDisc {
-                    distance_mm: centre.length(),
-                    y_mm: centre.y,
-                    slot: (bin_key(s.radius_mm) - KEY_RANGE.0) as u32,
-                    sums: [s.radius_mm * s.scatter_mm2, s.scatter_mm2],
+                (s.radius_mm > 0.0).then(|| {
+                    let (slot, sums) = binned(&s);
+                    SortedDisc {
+                        distance_mm: centre.length(),
+                        y_mm: centre.y,
+                        slot: slot as u32,
+                        sums,
+                    }
                 })
             })
             .collect();
