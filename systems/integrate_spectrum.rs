@@ -26,7 +26,7 @@ use rustfft::num_complex::Complex32;
 use std::ops::Range;
 
 use crate::psf::{BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance};
-use crate::spectral::lca::{BAND_RIM_SPAN_RAD, Band, plan_bands};
+use crate::spectral::lca::{Band, plan_bands};
 
 /// The colour PSF of this frame.
 pub fn integrate_spectrum(
@@ -138,11 +138,12 @@ fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [
         lane,
         bands,
         coefficients,
+        band_tolerances,
         pair,
         band_monos,
         ..
     } = plans;
-    plan_bands(coefficients, radius_mm, BAND_RIM_SPAN_RAD, bands);
+    plan_bands(coefficients, band_tolerances, radius_mm, bands);
     let mut luminance = 0.0f64;
     for batch in bands.chunks(band_monos.len()) {
         let monos = &mut band_monos[..batch.len()];

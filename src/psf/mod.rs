@@ -35,7 +35,7 @@ use crate::psf::gsf::Gsf;
 use crate::psf::scatterers::{RadiusBins, Scatterer, SortedDiscs};
 use crate::psf::wide::{Fill, Halo, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
-use crate::spectral::lca::{Band, chromatic_defocus_d};
+use crate::spectral::lca::{BAND_RIM_SPAN_RAD, Band, band_tolerances, chromatic_defocus_d};
 use crate::spectral::spectrum::{
     SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,
 };
@@ -173,6 +173,9 @@ pub struct PsfPlans {
     pub bands: Vec<Band>,
     /// Per sample, this frame's defocus phase coefficient, rad/mm².
     pub coefficients: Vec<f64>,
+    /// Per sample, how far (rad at the pupil rim) its phase may be off its band's
+    /// ([`crate::spectral::lca::band_tolerances`] of the samples' XYZ weights).
+    pub band_tolerances: Vec<f64>,
     /// A second band lane, so that two bands are transformed at once (scaled mode with chromatic
     /// aberration, grids up to [`PAIRED_BANDS_MAX_N`]): the odd bands of a batch go to it, whatever the
     /// thread count.
@@ -248,6 +251,14 @@ impl PsfPlans {
             exact,
             bands: Vec::new(),
             coefficients: vec![0.0; optics.samples.len()],
+            band_tolerances: band_tolerances(
+                &optics
+                    .samples
+                    .iter()
+                    .map(|s| s.xyz.to_array())
+                    .collect::<Vec<_>>(),
+                BAND_RIM_SPAN_RAD,
+            ),
             pair: (banded && n <= PAIRED_BANDS_MAX_N)
                 .then(|| Box::new(BandLane::new(n, optics, false))),
             band_monos: if banded {

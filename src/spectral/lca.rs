@@ -13,15 +13,25 @@
 //! φ(r) = π·D·r²/λ). Outside 400–700 nm the formula is extrapolated, as the reduced eye is.
 //!
 //! **Bands.** With ΔD(λ) every wavelength has its own pupil phase, so one rescaled FFT (Ritschel et al.
-//! 2009) no longer serves the spectrum. The scaled mode groups consecutive wavelengths into bands whose
-//! defocus phases at the pupil rim, φᵢ = aᵢR², span at most [`BAND_RIM_SPAN_RAD`]: each band is transformed
-//! once with the middle of its span, so no wavelength's rim phase is more than half the span (π/4 rad,
-//! a peak wavefront error of λ/8; rms π/(4√12) = 0.23 rad, Strehl ≈ 0.95 for that error alone) off its
-//! own, and the band's PSF is rescaled to each of its wavelengths. The count follows the frame: it grows
-//! with the pupil radius squared and the spread of ΔD over the samples (the default 32 samples from
-//! 380 to 770 nm give 10 bands at a 2 mm pupil, 20 at 4 mm, 26 at 6 mm). Measured against the exact mode
-//! (per-wavelength chirp-z): relative L2 0.04 with this span, 0.03 with π/4 (45 % more FFTs), 0.07 with
-//! π and 0.28 with 2π. [`plan_bands`] is the rule.
+//! 2009) no longer serves the spectrum. The scaled mode groups consecutive wavelengths into bands, each
+//! transformed once with one phase coefficient a_b and rescaled to each of its wavelengths. Wavelength i
+//! may be off its band's phase at the pupil rim R by at most its tolerance
+//!   |aᵢ − a_b|·R² ≤ τᵢ = (π/4)·max(1, S/sᵢ),   S = [`BAND_FULL_SHARE`] (2 %),
+//! where sᵢ is the largest share of any of X, Y, Z that wavelength i carries (its CIE weight times the
+//! light's power, over the channel's total). A wavelength that carries at least S of some channel is held
+//! to π/4 (a peak wavefront error of λ/8; rms π/(4√12) = 0.23 rad, Strehl ≈ 0.95 for that error alone);
+//! one that carries less adds about sᵢ·|aᵢ − a_b|R² to its channel's error, so it may be off by as much as
+//! a wavelength carrying S is at π/4 (at the default 32 samples of equal-energy light: 380–405 nm and
+//! 669–770 nm). The bands are grown greedily: the next wavelength joins while the intervals
+//! [aᵢ − τᵢ/R², aᵢ + τᵢ/R²] of the band's wavelengths still meet, and a_b is the middle of where they
+//! meet. With every τᵢ = π/4 this is a span of at most [`BAND_RIM_SPAN_RAD`] with a_b its middle.
+//! The count follows the frame: it grows with the pupil radius squared and the spread of ΔD over the
+//! samples (the default eye's 32 samples of equal-energy light from 380 to 770 nm give 8 bands at a 2 mm
+//! pupil, 17 at 4 mm and 22 at 6 mm; 10, 20 and 26 with every τᵢ = π/4). Measured against the exact mode
+//! (per-wavelength chirp-z, relative L2 of R, G, B over the window, default eye at 512²): 0.050 / 0.021
+//! / 0.023 at its 3.9 mm pupil (0.053 / 0.021 / 0.023 with every τᵢ = π/4) and 0.052 / 0.026 / 0.033 at
+//! 6 mm (0.051 / 0.026 / 0.033). Earlier, with every τᵢ = π/4 against a span of π/4 (45 % more FFTs),
+//! π and 2π: 0.04, 0.03, 0.07 and 0.28. [`plan_bands`] is the rule.
 
 use std::ops::Range;
 
@@ -32,9 +42,13 @@ pub const THIBOS_Q_D_NM: f64 = 633.46;
 /// Thibos et al. 1992's c, nm.
 pub const THIBOS_C_NM: f64 = 214.102;
 
-/// The largest span of rim phases (rad) inside one band (a choice: each wavelength is then within π/4
-/// of its band's phase at the rim).
+/// The largest span of rim phases (rad) inside one band of wavelengths that each carry at least
+/// [`BAND_FULL_SHARE`] of a channel (a choice: each is then within π/4 of its band's phase at the rim).
 pub const BAND_RIM_SPAN_RAD: f64 = std::f64::consts::FRAC_PI_2;
+
+/// The share of an X, Y or Z channel's light from which a wavelength is held to half of
+/// [`BAND_RIM_SPAN_RAD`] off its band's phase (a choice; below it the tolerance grows as 1/share).
+pub const BAND_FULL_SHARE: f64 = 0.02;
 
 /// The chromatic difference of refraction R(λ) of the chromatic eye, diopters (λ in nm).
 pub fn chromatic_refraction_d(nm: f64) -> f64 {
@@ -56,27 +70,66 @@ pub struct Band {
     pub a: f64,
 }
 
-/// Groups the samples with phase coefficients `a` (rad/mm², in sample order) into bands whose rim phases
-/// a·R² (R = `radius_mm`) span at most `span_rad`, greedily from the first sample; writes them to `out`.
-/// Deterministic: it depends only on the coefficients and the radius.
-pub fn plan_bands(a: &[f64], radius_mm: f64, span_rad: f64, out: &mut Vec<Band>) {
+/// Each sample's tolerance τᵢ (rad at the rim) for [`plan_bands`]: (span/2)·max(1, S/sᵢ), sᵢ its
+/// largest share of the X, Y or Z total over `xyz` (the samples' weights), S = [`BAND_FULL_SHARE`];
+/// unbounded for a sample that carries nothing.
+pub fn band_tolerances(xyz: &[[f64; 3]], span_rad: f64) -> Vec<f64> {
+    let mut totals = [0.0f64; 3];
+    for w in xyz {
+        for (t, &v) in totals.iter_mut().zip(w) {
+            *t += v.max(0.0);
+        }
+    }
+    xyz.iter()
+        .map(|w| {
+            let share = (0..3)
+                .filter(|&c| totals[c] > 0.0)
+                .map(|c| w[c].max(0.0) / totals[c])
+                .fold(0.0, f64::max);
+            if share > 0.0 {
+                0.5 * span_rad * (BAND_FULL_SHARE / share).max(1.0)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
+/// Groups the samples with phase coefficients `a` (rad/mm², in sample order) and rim tolerances
+/// `tolerance` (rad, from [`band_tolerances`]) into bands, greedily from the first sample: a sample
+/// joins the band while the intervals [aᵢ − τᵢ/R², aᵢ + τᵢ/R²] (R = `radius_mm`) of the band's samples
+/// still meet; the band's phase is the middle of where they meet (of the band's coefficients, if every
+/// tolerance is unbounded). Writes them to `out`. Deterministic: it depends only on the coefficients,
+/// the tolerances and the radius.
+pub fn plan_bands(a: &[f64], tolerance: &[f64], radius_mm: f64, out: &mut Vec<Band>) {
+    assert_eq!(a.len(), tolerance.len(), "one tolerance per sample");
     out.clear();
-    let r2 = radius_mm * radius_mm;
+    let r2 = (radius_mm * radius_mm).max(f64::MIN_POSITIVE);
+    let interval = |i: usize| (a[i] - tolerance[i] / r2, a[i] + tolerance[i] / r2);
     let mut start = 0;
     while start < a.len() {
-        let (mut lo, mut hi) = (a[start], a[start]);
+        let (mut lo, mut hi) = interval(start);
+        let (mut a_lo, mut a_hi) = (a[start], a[start]);
         let mut end = start + 1;
         while end < a.len() {
-            let (l, h) = (lo.min(a[end]), hi.max(a[end]));
-            if (h - l) * r2 > span_rad {
+            let (l, h) = interval(end);
+            let (l, h) = (lo.max(l), hi.min(h));
+            if l > h {
                 break;
             }
             (lo, hi) = (l, h);
+            (a_lo, a_hi) = (a_lo.min(a[end]), a_hi.max(a[end]));
             end += 1;
         }
+        // The intervals are symmetric, so both ends are finite once one sample's tolerance is.
+        let middle = if lo.is_finite() {
+            0.5 * (lo + hi)
+        } else {
+            0.5 * (a_lo + a_hi)
+        };
         out.push(Band {
             samples: start..end,
-            a: 0.5 * (lo + hi),
+            a: middle,
         });
         start = end;
     }
@@ -95,34 +148,125 @@ mod tests {
         assert_eq!(chromatic_defocus_d(575.0, 575.0), 0.0);
     }
 
-    #[test]
-    fn bands_cover_every_sample_once_within_their_span() {
-        let a: Vec<f64> = (0..32)
+    /// The default spectrum's phase coefficients (32 samples, 380–770 nm, focused at 575 nm).
+    fn default_coefficients() -> Vec<f64> {
+        (0..32)
             .map(|i| {
                 let nm = 380.0 + 390.0 * i as f64 / 31.0;
                 std::f64::consts::PI * chromatic_defocus_d(nm, 575.0) * 1e3 / nm
             })
-            .collect();
+            .collect()
+    }
+
+    /// Weights that rise and fall over the samples, with a first and a last sample that carry little.
+    fn lopsided_weights() -> Vec<[f64; 3]> {
+        (0..32)
+            .map(|i| {
+                let x = (i as f64 - 15.5) / 6.0;
+                let w = (-x * x).exp();
+                [w * 0.5, w, if i < 3 { 1e-4 } else { w * 0.8 }]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn tolerances_grow_as_the_share_falls() {
+        let quarter = std::f64::consts::FRAC_PI_4;
+        // Shares 50 % and 50 %: both π/4. Shares 0.5 % (a quarter of S) of the only channel: π.
+        let t = band_tolerances(&[[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], BAND_RIM_SPAN_RAD);
+        assert_eq!(t, vec![quarter, quarter]);
+        let mut w = vec![[1.0, 0.0, 0.0]; 199];
+        w.push([199.0 * 0.005 / 0.995, 0.0, 0.0]);
+        let t = band_tolerances(&w, BAND_RIM_SPAN_RAD);
+        assert!((t[199] - 4.0 * quarter).abs() < 1e-9, "{}", t[199]);
+        // The largest share of the three channels counts; a sample that carries nothing is free.
+        let t = band_tolerances(
+            &[[1.0, 0.0, 0.0], [1e-9, 0.0, 1.0], [0.0; 3]],
+            BAND_RIM_SPAN_RAD,
+        );
+        assert_eq!(&t[..2], &[quarter, quarter]);
+        assert_eq!(t[2], f64::INFINITY);
+    }
+
+    #[test]
+    fn with_equal_tolerances_the_bands_are_the_greedy_spans() {
+        // The oracle: consecutive samples grouped while their rim phases span at most π/2, each band's
+        // phase the middle of its span.
+        let a = default_coefficients();
+        let tolerance = vec![0.5 * BAND_RIM_SPAN_RAD; a.len()];
+        for radius in [0.5, 1.0, 2.0, 3.0] {
+            let r2 = radius * radius;
+            let mut oracle = Vec::new();
+            let mut start = 0;
+            while start < a.len() {
+                let mut end = start + 1;
+                while end <= a.len() {
+                    let span = &a[start..end];
+                    let (lo, hi) = span
+                        .iter()
+                        .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+                    if (hi - lo) * r2 > BAND_RIM_SPAN_RAD {
+                        break;
+                    }
+                    end += 1;
+                }
+                let end = end - 1;
+                let (lo, hi) = a[start..end]
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+                oracle.push((start..end, 0.5 * (lo + hi)));
+                start = end;
+            }
+            let mut bands = Vec::new();
+            plan_bands(&a, &tolerance, radius, &mut bands);
+            assert_eq!(bands.len(), oracle.len(), "radius {radius}");
+            for (b, (samples, mid)) in bands.iter().zip(&oracle) {
+                assert_eq!(&b.samples, samples, "radius {radius}");
+                assert!(
+                    (b.a - mid).abs() * r2 < 1e-9,
+                    "radius {radius}: {} against {mid}",
+                    b.a
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bands_cover_every_sample_once_within_their_tolerances() {
+        let a = default_coefficients();
+        let tolerance = band_tolerances(&lopsided_weights(), BAND_RIM_SPAN_RAD);
+        assert!(tolerance[0] > 10.0 * tolerance[16], "{tolerance:?}");
+        let count = |r: f64, t: &[f64]| {
+            let mut b = Vec::new();
+            plan_bands(&a, t, r, &mut b);
+            b.len()
+        };
+        let equal = vec![0.5 * BAND_RIM_SPAN_RAD; a.len()];
         for radius in [0.5, 1.0, 2.0, 3.0] {
             let mut bands = Vec::new();
-            plan_bands(&a, radius, BAND_RIM_SPAN_RAD, &mut bands);
+            plan_bands(&a, &tolerance, radius, &mut bands);
             let mut next = 0;
             for b in &bands {
                 assert_eq!(b.samples.start, next);
                 next = b.samples.end;
-                for &ai in &a[b.samples.clone()] {
-                    assert!((ai - b.a).abs() * radius * radius <= 0.5 * BAND_RIM_SPAN_RAD + 1e-12);
+                for i in b.samples.clone() {
+                    assert!(
+                        (a[i] - b.a).abs() * radius * radius <= tolerance[i] * (1.0 + 1e-12),
+                        "radius {radius}, sample {i}"
+                    );
                 }
             }
             assert_eq!(next, a.len());
+            // The samples that carry little join their neighbours' bands: never more bands.
+            assert!(
+                count(radius, &tolerance) <= count(radius, &equal),
+                "radius {radius}"
+            );
         }
-        // Wider pupils need more bands.
-        let count = |r: f64| {
-            let mut b = Vec::new();
-            plan_bands(&a, r, BAND_RIM_SPAN_RAD, &mut b);
-            b.len()
-        };
-        assert!(count(0.5) < count(1.0) && count(1.0) < count(3.0));
-        assert!(count(3.0) > 24, "{}", count(3.0));
+        // Wider pupils need more bands; samples that carry little save some at a wide pupil.
+        assert!(count(0.5, &tolerance) < count(1.0, &tolerance));
+        assert!(count(1.0, &tolerance) < count(3.0, &tolerance));
+        assert!(count(3.0, &tolerance) < count(3.0, &equal));
+        assert!(count(3.0, &equal) > 24, "{}", count(3.0, &equal));
     }
 }
