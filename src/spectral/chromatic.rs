@@ -94,7 +94,7 @@ impl ScaledChromatic {
     /// by Σᵢ Yᵢ before any pixel is touched.
     pub fn integrate(&mut self, mono: &[f32], rgb: &mut [Vec<f32>; 3]) {
         let all = 0..self.maps.len();
-        let luminance = self.gains(all.clone(), mono, 1.0);
+        let luminance = self.gains(all.clone(), mono, 1.0, None);
         if luminance > 0.0 {
             for g in &mut self.gains {
                 *g = g.map(|w| (f64::from(w) / luminance) as f32);
@@ -112,7 +112,7 @@ impl ScaledChromatic {
     /// sample, until [`ScaledChromatic::accumulate_bands`] adds the band.
     pub fn band_gains(&mut self, band: std::ops::Range<usize>, mono: &[f32], total: f64) -> f64 {
         let scale = if total > 0.0 { 1.0 / total } else { 0.0 };
-        self.gains(band, mono, scale)
+        self.gains(band, mono, scale, Some(total))
     }
 
     /// Copies the gains of the wavelengths `band` that `other` (an integrator of the same samples) set
@@ -152,16 +152,30 @@ impl ScaledChromatic {
 
     /// This frame's energy gains of the wavelengths `band` for `mono` (the quadratic forms in parallel
     /// over wavelengths; deterministic: each is one fixed sum) into their weights times `scale`
-    /// (the PSF's normalisation); returns the luminance they carry, Σ wY·footprint·scale.
-    fn gains(&mut self, band: std::ops::Range<usize>, mono: &[f32], scale: f64) -> f64 {
+    /// (the PSF's normalisation); returns the luminance they carry, Σ wY·footprint·scale. With `total`
+    /// (the plane's sum, which the transform's power pass gives) a band whose footprints are all the
+    /// whole plane (every s ≥ 1: λ ≤ λ₀) takes it as their energy instead of a pass over the plane.
+    fn gains(
+        &mut self,
+        band: std::ops::Range<usize>,
+        mono: &[f32],
+        scale: f64,
+        total: Option<f64>,
+    ) -> f64 {
         let n = self.n;
-        self.boxes.energies(
-            mono,
-            n,
-            &self.maps,
-            band.clone(),
-            &mut self.footprints[band.clone()],
-        );
+        let maps = &self.maps[band.clone()];
+        match total {
+            Some(total) if maps.iter().all(|m| m.footprint == (0, n)) => {
+                self.footprints[band.clone()].fill(total)
+            }
+            _ => self.boxes.energies(
+                mono,
+                n,
+                &self.maps,
+                band.clone(),
+                &mut self.footprints[band.clone()],
+            ),
+        }
         let maps = &self.maps[band.clone()];
         sampled_energies(
             self.backend,
@@ -340,6 +354,36 @@ mod tests {
                 (energy - 1.0).abs() < 1e-4,
                 "s {s}: energy {energy} (gain {gain})"
             );
+        }
+    }
+
+    #[test]
+    fn a_band_whose_footprints_are_the_plane_takes_the_planes_sum() {
+        use crate::spectral::spectrum::{Spectrum, spectral_samples};
+        let n = 64;
+        let mono: Vec<f32> = (0..n * n)
+            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(2))
+            .collect();
+        let total: f64 = mono.iter().map(|&v| f64::from(v)).sum();
+        // 450–575 nm against 575 nm: s ≥ 1, every footprint the whole plane; 600–700 nm: s < 1.
+        let nm = [450.0, 500.0, 575.0, 600.0, 650.0, 700.0];
+        let samples = spectral_samples(&Spectrum::EqualEnergy, &nm);
+        let mut scaled = ScaledChromatic::new(n, 575.0, &samples, DMat3::IDENTITY);
+        for band in [0..3, 3..6] {
+            let whole = band.start == 0;
+            for m in &scaled.maps[band.clone()] {
+                assert_eq!(m.footprint == (0, n), whole, "s {}", m.scale);
+            }
+            scaled.gains(band.clone(), &mono, 1.0, None);
+            let boxes = scaled.footprints[band.clone()].to_vec();
+            let luminance = scaled.band_gains(band.clone(), &mono, total);
+            for (fast, direct) in scaled.footprints[band.clone()].iter().zip(&boxes) {
+                assert!(
+                    (fast - direct).abs() <= 1e-12 * direct,
+                    "{fast} against {direct}"
+                );
+            }
+            assert!(luminance > 0.0);
         }
     }
 
