@@ -246,6 +246,14 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     use crate::spectral::simd;
 
+    /// An N × N plane of scattered values in [0, 1), raised to `power` (lopsided, so that a wrong row,
+    /// column or weight shows).
+    fn test_plane(n: usize, power: i32) -> Vec<f32> {
+        (0..n * n)
+            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(power))
+            .collect()
+    }
+
     /// One row through `integrate_row_body` with the given gather.
     fn row_with<G: RowGather>(
         g: G,
@@ -280,9 +288,7 @@ mod tests {
     #[test]
     fn every_simd_row_has_the_bits_of_the_portable_row() {
         let n = 96;
-        let mono: Vec<f32> = (0..n * n)
-            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(3))
-            .collect();
+        let mono = test_plane(n, 3);
         // Visible scales 0.7 … 1.3, and 2.2 … 2.5, whose sources spread past a 32-sample window (the
         // AVX-512 build's portable fallback).
         let maps: Vec<AxisMap> = (0..16)
@@ -361,9 +367,7 @@ mod tests {
     fn a_band_whose_footprints_are_the_plane_takes_the_planes_sum() {
         use crate::spectral::spectrum::{Spectrum, spectral_samples};
         let n = 64;
-        let mono: Vec<f32> = (0..n * n)
-            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(2))
-            .collect();
+        let mono = test_plane(n, 2);
         let total: f64 = mono.iter().map(|&v| f64::from(v)).sum();
         // 450–575 nm against 575 nm: s ≥ 1, every footprint the whole plane; 600–700 nm: s < 1.
         let nm = [450.0, 500.0, 575.0, 600.0, 650.0, 700.0];
@@ -418,9 +422,7 @@ mod tests {
     #[test]
     fn sampled_energies_have_the_bits_of_the_one_at_a_time_oracle() {
         let n = 72;
-        let mono: Vec<f32> = (0..n * n)
-            .map(|i| ((i * 7919 % 1013) as f32 / 1013.0).powi(2))
-            .collect();
+        let mono = test_plane(n, 2);
         let maps: Vec<AxisMap> = [0.66, 0.8, 0.93, 1.0, 1.12, 1.41]
             .iter()
             .map(|&s| AxisMap::new(n, s, DVec3::ONE))
