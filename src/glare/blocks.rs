@@ -115,7 +115,8 @@ pub fn bilinear_at(p: usize, n: usize, f: usize) -> (usize, usize, f32) {
 
 /// Adds the bilinear interpolation of the three cw × ch planes `coarse` (`size`; its pixel centres at
 /// f·(i + ½) image pixels), divided by f², to every pixel of the fw-wide planes `dst`, with the image
-/// columns' samples `columns` from [`bilinear_at`].
+/// columns' samples `columns` from [`bilinear_at`]. Each output row blends its two coarse rows once
+/// (divided by f²), so a pixel costs one horizontal blend, as [`crate::glare::wide::WideRow`] does.
 pub fn upsample_add(
     coarse: &[Vec<f32>; 3],
     (cw, ch): (usize, usize),
@@ -132,15 +133,18 @@ pub fn upsample_add(
         .enumerate()
         .for_each(|(y, ((a, b), c))| {
             let (i0, i1, fy) = bilinear_at(y, ch, f);
+            let mut blended: smallvec::SmallVec<[f32; 1024]> = smallvec::smallvec![0.0; cw];
             for (row, coarse) in [a, b, c].into_iter().zip(coarse) {
                 let (r0, r1) = (
                     &coarse[i0 * cw..(i0 + 1) * cw],
                     &coarse[i1 * cw..(i1 + 1) * cw],
                 );
+                for ((o, a), b) in blended.iter_mut().zip(r0).zip(r1) {
+                    *o = (a + (b - a) * fy) * inv;
+                }
                 for (o, &(j0, j1, fx)) in row.iter_mut().zip(columns) {
-                    let top = r0[j0] * (1.0 - fx) + r0[j1] * fx;
-                    let bottom = r1[j0] * (1.0 - fx) + r1[j1] * fx;
-                    *o += (top * (1.0 - fy) + bottom * fy) * inv;
+                    let (v0, v1) = (blended[j0], blended[j1]);
+                    *o += v0 + (v1 - v0) * fx;
                 }
             }
         });
@@ -188,5 +192,45 @@ mod tests {
         assert_eq!(bits(&bright), bits(&split), "bright planes");
         assert_eq!(bits(&fused), bits(&two), "block sums");
         assert!(split[0].contains(&0.0) && split[0].iter().any(|&v| v > 0.0));
+    }
+
+    #[test]
+    fn upsampling_adds_the_bilinear_interpolation_of_the_coarse_planes() {
+        // The oracle: each image pixel's position in the coarse grid, its four neighbours and weights
+        // worked out here in f64, divided by f², added to what the pixel held.
+        let (cw, ch, f) = (9usize, 7usize, 4usize);
+        let (fw, fh) = (cw * f - 3, ch * f - 2);
+        let coarse: [Vec<f32>; 3] = std::array::from_fn(|c| {
+            (0..cw * ch)
+                .map(|i| ((i * 37 + c * 11) % 17) as f32 + 0.5)
+                .collect()
+        });
+        let columns: Vec<(usize, usize, f32)> = (0..fw).map(|x| bilinear_at(x, cw, f)).collect();
+        let mut dst: [Vec<f32>; 3] = std::array::from_fn(|c| vec![0.25 * c as f32; fw * fh]);
+        let [a, b, c] = &mut dst;
+        upsample_add(&coarse, (cw, ch), f, &columns, [a, b, c], fw);
+        let at = |p: usize, n: usize| {
+            let x = ((p as f64 + 0.5) / f as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+            let i = (x.floor() as usize).min(n - 2);
+            (i, x - i as f64)
+        };
+        for (ch_i, plane) in dst.iter().enumerate() {
+            for y in 0..fh {
+                let (i, fy) = at(y, ch);
+                for x in 0..fw {
+                    let (j, fx) = at(x, cw);
+                    let v = |r: usize, k: usize| f64::from(coarse[ch_i][r * cw + k]);
+                    let top = v(i, j) * (1.0 - fx) + v(i, j + 1) * fx;
+                    let bottom = v(i + 1, j) * (1.0 - fx) + v(i + 1, j + 1) * fx;
+                    let want =
+                        0.25 * ch_i as f64 + (top * (1.0 - fy) + bottom * fy) / (f * f) as f64;
+                    let got = f64::from(plane[y * fw + x]);
+                    assert!(
+                        (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+                        "({x}, {y}, {ch_i}): {got} against {want}"
+                    );
+                }
+            }
+        }
     }
 }
