@@ -121,9 +121,11 @@ pub fn plan_bands(a: &[f64], tolerance: &[f64], radius_mm: f64, out: &mut Vec<Ba
             (a_lo, a_hi) = (a_lo.min(a[end]), a_hi.max(a[end]));
             end += 1;
         }
-        // The intervals are symmetric, so both ends are finite once one sample's tolerance is.
+        // The intervals are symmetric, so both ends are finite once one sample's tolerance is. Where
+        // they meet lies between the band's coefficients (its binding ends come from two of them), so
+        // the clamp changes nothing but the rounding of ends far out (a pupil of radius near 0).
         let middle = if lo.is_finite() {
-            0.5 * (lo + hi)
+            (0.5 * (lo + hi)).clamp(a_lo, a_hi)
         } else {
             0.5 * (a_lo + a_hi)
         };
@@ -268,5 +270,19 @@ mod tests {
         assert!(count(1.0, &tolerance) < count(3.0, &tolerance));
         assert!(count(3.0, &tolerance) < count(3.0, &equal));
         assert!(count(3.0, &equal) > 24, "{}", count(3.0, &equal));
+        // A pupil of radius 0 (or nearly): one band, its phase between the samples' coefficients.
+        for radius in [0.0, 1e-160] {
+            let mut bands = Vec::new();
+            plan_bands(&a, &tolerance, radius, &mut bands);
+            let (lo, hi) = a
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+            assert_eq!(bands.len(), 1, "radius {radius}");
+            assert!(
+                (lo..=hi).contains(&bands[0].a),
+                "radius {radius}: {}",
+                bands[0].a
+            );
+        }
     }
 }
