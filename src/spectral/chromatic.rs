@@ -176,7 +176,6 @@ impl ScaledChromatic {
                 &mut self.footprints[band.clone()],
             ),
         }
-        let maps = &self.maps[band.clone()];
         sampled_energies(
             self.backend,
             mono,
