@@ -240,7 +240,7 @@ fn field_of(grid: &ApertureGrid, a: f64) -> Vec<Complex32> {
 fn banded_scaled_integration_equals_its_oracle() {
     // With chromatic aberration: every band's field built here, transformed, rescaled by the naive
     // oracle to the band's wavelengths, summed and normalised.
-    use eyeglare::spectral::lca::{BAND_RIM_SPAN_RAD, Band, band_tolerances, plan_bands};
+    use eyeglare::spectral::lca::{Band, band_tolerances, plan_bands};
     let mut config = Config::default();
     config.aperture.grid = 96;
     let sim = optics_sim(&config, false);
@@ -259,14 +259,8 @@ fn banded_scaled_integration_equals_its_oracle() {
             std::f64::consts::PI * d * 1e3 / s.nm
         })
         .collect();
-    let xyz: Vec<[f64; 3]> = optics.samples.iter().map(|s| s.xyz.to_array()).collect();
     let mut bands: Vec<Band> = Vec::new();
-    plan_bands(
-        &a,
-        &band_tolerances(&xyz, BAND_RIM_SPAN_RAD),
-        radius,
-        &mut bands,
-    );
+    plan_bands(&a, &band_tolerances(&optics.samples), radius, &mut bands);
     assert!(bands.len() > 10, "{} bands at {radius:.2} mm", bands.len());
     let mut xyz = [vec![0.0f64; n * n], vec![0.0; n * n], vec![0.0; n * n]];
     for band in &bands {

@@ -113,10 +113,29 @@ pub fn bilinear_at(p: usize, n: usize, f: usize) -> (usize, usize, f32) {
     (i, (i + 1).min(n - 1), fr)
 }
 
+/// Rows i₀ and i₁ of the cw-wide plane `coarse` blended with weight f_y toward i₁ (`rows`, from
+/// [`bilinear_at`]) and scaled by `scale`, into `out` (cw): one vertical blend per coarse column, so
+/// that an image row's pixels each cost one horizontal blend.
+pub fn blend_rows(
+    coarse: &[f32],
+    cw: usize,
+    (i0, i1, fy): (usize, usize, f32),
+    scale: f32,
+    out: &mut [f32],
+) {
+    let (r0, r1) = (
+        &coarse[i0 * cw..(i0 + 1) * cw],
+        &coarse[i1 * cw..(i1 + 1) * cw],
+    );
+    for ((o, a), b) in out.iter_mut().zip(r0).zip(r1) {
+        *o = (a + (b - a) * fy) * scale;
+    }
+}
+
 /// Adds the bilinear interpolation of the three cw × ch planes `coarse` (`size`; its pixel centres at
 /// f·(i + ½) image pixels), divided by f², to every pixel of the fw-wide planes `dst`, with the image
 /// columns' samples `columns` from [`bilinear_at`]. Each output row blends its two coarse rows once
-/// (divided by f²), so a pixel costs one horizontal blend, as [`crate::glare::wide::WideRow`] does.
+/// ([`blend_rows`], divided by f²), so a pixel costs one horizontal blend.
 pub fn upsample_add(
     coarse: &[Vec<f32>; 3],
     (cw, ch): (usize, usize),
@@ -132,16 +151,10 @@ pub fn upsample_add(
         .zip(d2.par_chunks_mut(fw))
         .enumerate()
         .for_each(|(y, ((a, b), c))| {
-            let (i0, i1, fy) = bilinear_at(y, ch, f);
+            let rows = bilinear_at(y, ch, f);
             let mut blended: smallvec::SmallVec<[f32; 1024]> = smallvec::smallvec![0.0; cw];
             for (row, coarse) in [a, b, c].into_iter().zip(coarse) {
-                let (r0, r1) = (
-                    &coarse[i0 * cw..(i0 + 1) * cw],
-                    &coarse[i1 * cw..(i1 + 1) * cw],
-                );
-                for ((o, a), b) in blended.iter_mut().zip(r0).zip(r1) {
-                    *o = (a + (b - a) * fy) * inv;
-                }
+                blend_rows(coarse, cw, rows, inv, &mut blended);
                 for (o, &(j0, j1, fx)) in row.iter_mut().zip(columns) {
                     let (v0, v1) = (blended[j0], blended[j1]);
                     *o += v0 + (v1 - v0) * fx;

@@ -18,7 +18,7 @@
 
 use rayon::prelude::*;
 
-use crate::glare::blocks::{bilinear_at, downsample, split_downsample, upsample_add};
+use crate::glare::blocks::{bilinear_at, blend_rows, downsample, split_downsample, upsample_add};
 use crate::glare::convolve::{Convolver, FftConvolver};
 use crate::psf::radial::{LogAxis, taper};
 
@@ -330,17 +330,11 @@ impl WideLevels {
     pub fn row(&self, y: usize) -> WideRow<'_> {
         let inner = &self.levels[0];
         let (cw, ch) = inner.size;
-        let (i0, i1, fy) = bilinear_at(y, ch, inner.factor);
+        let rows = bilinear_at(y, ch, inner.factor);
         let inv = 1.0 / (inner.factor * inner.factor) as f32;
         let mut blended: smallvec::SmallVec<[f32; 1024]> = smallvec::smallvec![0.0; 3 * cw];
         for (c, out) in blended.chunks_exact_mut(cw).enumerate() {
-            let (r0, r1) = (
-                &inner.out[c][i0 * cw..(i0 + 1) * cw],
-                &inner.out[c][i1 * cw..(i1 + 1) * cw],
-            );
-            for ((o, a), b) in out.iter_mut().zip(r0).zip(r1) {
-                *o = (a + (b - a) * fy) * inv;
-            }
+            blend_rows(&inner.out[c], cw, rows, inv, out);
         }
         WideRow {
             blended,

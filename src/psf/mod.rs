@@ -35,7 +35,7 @@ use crate::psf::gsf::Gsf;
 use crate::psf::scatterers::{RadiusBins, Scatterer, SortedDiscs};
 use crate::psf::wide::{Fill, Halo, WideFrame, WideModel};
 use crate::spectral::chromatic::ScaledChromatic;
-use crate::spectral::lca::{BAND_RIM_SPAN_RAD, Band, band_tolerances, chromatic_defocus_d};
+use crate::spectral::lca::{Band, band_tolerances, chromatic_defocus_d};
 use crate::spectral::spectrum::{
     SpectralSample, Spectrum, spectral_samples, wavelengths_nm, xyz_to_rgb,
 };
@@ -251,14 +251,7 @@ impl PsfPlans {
             exact,
             bands: Vec::new(),
             coefficients: vec![0.0; optics.samples.len()],
-            band_tolerances: band_tolerances(
-                &optics
-                    .samples
-                    .iter()
-                    .map(|s| s.xyz.to_array())
-                    .collect::<Vec<_>>(),
-                BAND_RIM_SPAN_RAD,
-            ),
+            band_tolerances: band_tolerances(&optics.samples),
             pair: (banded && n <= PAIRED_BANDS_MAX_N)
                 .then(|| Box::new(BandLane::new(n, optics, false))),
             band_monos: if banded {

@@ -35,6 +35,10 @@
 
 use std::ops::Range;
 
+use glam::DVec3;
+
+use crate::spectral::spectrum::SpectralSample;
+
 /// Thibos et al. 1992's p, D.
 pub const THIBOS_P_D: f64 = 1.68524;
 /// Thibos et al. 1992's q, D·nm.
@@ -70,24 +74,20 @@ pub struct Band {
     pub a: f64,
 }
 
-/// Each sample's tolerance τᵢ (rad at the rim) for [`plan_bands`]: (span/2)·max(1, S/sᵢ), sᵢ its
-/// largest share of the X, Y or Z total over `xyz` (the samples' weights), S = [`BAND_FULL_SHARE`];
-/// unbounded for a sample that carries nothing.
-pub fn band_tolerances(xyz: &[[f64; 3]], span_rad: f64) -> Vec<f64> {
-    let mut totals = [0.0f64; 3];
-    for w in xyz {
-        for (t, &v) in totals.iter_mut().zip(w) {
-            *t += v.max(0.0);
-        }
-    }
-    xyz.iter()
-        .map(|w| {
+/// Each sample's tolerance τᵢ (rad at the rim) for [`plan_bands`]: (span/2)·max(1, S/sᵢ), span =
+/// [`BAND_RIM_SPAN_RAD`], sᵢ its largest share of the X, Y or Z total over `samples` (their XYZ
+/// weights), S = [`BAND_FULL_SHARE`]; unbounded for a sample that carries nothing. Made once per plan.
+pub fn band_tolerances(samples: &[SpectralSample]) -> Vec<f64> {
+    let totals: DVec3 = samples.iter().map(|s| s.xyz.max(DVec3::ZERO)).sum();
+    samples
+        .iter()
+        .map(|s| {
             let share = (0..3)
                 .filter(|&c| totals[c] > 0.0)
-                .map(|c| w[c].max(0.0) / totals[c])
+                .map(|c| s.xyz[c].max(0.0) / totals[c])
                 .fold(0.0, f64::max);
             if share > 0.0 {
-                0.5 * span_rad * (BAND_FULL_SHARE / share).max(1.0)
+                0.5 * BAND_RIM_SPAN_RAD * (BAND_FULL_SHARE / share).max(1.0)
             } else {
                 f64::INFINITY
             }
@@ -171,21 +171,28 @@ mod tests {
             .collect()
     }
 
+    /// Samples with these XYZ weights (the wavelengths do not matter to the tolerances).
+    fn weighted(xyz: &[[f64; 3]]) -> Vec<SpectralSample> {
+        xyz.iter()
+            .map(|&w| SpectralSample {
+                nm: 550.0,
+                xyz: DVec3::from_array(w),
+            })
+            .collect()
+    }
+
     #[test]
     fn tolerances_grow_as_the_share_falls() {
         let quarter = std::f64::consts::FRAC_PI_4;
         // Shares 50 % and 50 %: both π/4. Shares 0.5 % (a quarter of S) of the only channel: π.
-        let t = band_tolerances(&[[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], BAND_RIM_SPAN_RAD);
+        let t = band_tolerances(&weighted(&[[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]));
         assert_eq!(t, vec![quarter, quarter]);
         let mut w = vec![[1.0, 0.0, 0.0]; 199];
         w.push([199.0 * 0.005 / 0.995, 0.0, 0.0]);
-        let t = band_tolerances(&w, BAND_RIM_SPAN_RAD);
+        let t = band_tolerances(&weighted(&w));
         assert!((t[199] - 4.0 * quarter).abs() < 1e-9, "{}", t[199]);
         // The largest share of the three channels counts; a sample that carries nothing is free.
-        let t = band_tolerances(
-            &[[1.0, 0.0, 0.0], [1e-9, 0.0, 1.0], [0.0; 3]],
-            BAND_RIM_SPAN_RAD,
-        );
+        let t = band_tolerances(&weighted(&[[1.0, 0.0, 0.0], [1e-9, 0.0, 1.0], [0.0; 3]]));
         assert_eq!(&t[..2], &[quarter, quarter]);
         assert_eq!(t[2], f64::INFINITY);
     }
@@ -236,7 +243,7 @@ mod tests {
     #[test]
     fn bands_cover_every_sample_once_within_their_tolerances() {
         let a = default_coefficients();
-        let tolerance = band_tolerances(&lopsided_weights(), BAND_RIM_SPAN_RAD);
+        let tolerance = band_tolerances(&weighted(&lopsided_weights()));
         assert!(tolerance[0] > 10.0 * tolerance[16], "{tolerance:?}");
         let count = |r: f64, t: &[f64]| {
             let mut b = Vec::new();
