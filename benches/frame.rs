@@ -1,9 +1,10 @@
 //! Per-frame cost of whole frames on 1 and 2 threads: the PSF frame (rasterise, then the 32-λ RGB PSF,
 //! one FFT per wavelength band, N = 256 … 2048; the mono PSF's FFT only where the RGB PSF is made from
 //! it, as `psf` and `apply` run it) and the glare frame (dynamics, the 512² PSF frame, resampling and
-//! FFT convolution of a 512², 1280 × 720 or 1920 × 1080 HDR input, as `eyeglare apply` runs it). Side
-//! by side at 2 threads: the same without the eye's chromatic aberration (one FFT instead of one per
-//! wavelength band) and without the wide part.
+//! FFT convolution of a 512², 1280 × 720 or 1920 × 1080 HDR input, as `eyeglare apply` runs it with
+//! `glare.write_psf = false`: the colour PSF binned onto the kernel's grid only). Side by side at 2
+//! threads: the same with the N × N colour PSF that the default PSF files add, without the eye's
+//! chromatic aberration (one FFT instead of one per wavelength band) and without the wide part.
 
 mod support;
 
@@ -68,27 +69,37 @@ fn psf_frame_without_lca(c: &mut Criterion) {
     psf_frames(c, "psf_frame_without_lca", &[2], &config);
 }
 
+/// The glare stage's eye: no PSF files, so the colour PSF is made on the kernel's grid only.
+fn glare_eye(change: impl FnOnce(&mut eyeglare::Config)) -> eyeglare::Config {
+    eye_config(|c| {
+        c.glare.write_psf = false;
+        change(c)
+    })
+}
+
 fn glare_frame(c: &mut Criterion) {
-    glare_frames(
-        c,
-        "glare_frame",
-        &support::THREADS,
-        &eyeglare::Config::default(),
-    );
+    glare_frames(c, "glare_frame", &support::THREADS, &glare_eye(|_| {}));
+}
+
+/// The glare frames as the default `apply` runs them, with the N × N colour PSF that its PSF files
+/// (`glare.write_psf`, on by default) are written from.
+fn glare_frame_with_psf_file(c: &mut Criterion) {
+    let config = eye_config(|c| c.glare.write_psf = true);
+    glare_frames(c, "glare_frame_with_psf_file", &[2], &config);
 }
 
 /// The glare frames without chromatic aberration.
 fn glare_frame_without_lca(c: &mut Criterion) {
-    let config = eye_config(|c| c.optics.lca = false);
+    let config = glare_eye(|c| c.optics.lca = false);
     glare_frames(c, "glare_frame_without_lca", &[2], &config);
 }
 
 /// The same frames with the near field alone (`optics.wide_scatter = false`): the wide part's cost is
 /// the difference, measured side by side in one run.
 fn glare_frame_near_only(c: &mut Criterion) {
-    let config = eye_config(|c| c.optics.wide_scatter = false);
+    let config = glare_eye(|c| c.optics.wide_scatter = false);
     glare_frames(c, "glare_frame_near_only", &[2], &config);
 }
 
-criterion_group! { name = benches; config = support::criterion(); targets = psf_frame, psf_frame_without_lca, glare_frame, glare_frame_without_lca, glare_frame_near_only }
+criterion_group! { name = benches; config = support::criterion(); targets = psf_frame, psf_frame_without_lca, glare_frame, glare_frame_with_psf_file, glare_frame_without_lca, glare_frame_near_only }
 criterion_main!(benches);

@@ -1,7 +1,9 @@
 //! Reads `Psf` (this frame's RGB PSF) and `SourceFrame` (the HDR frame with its margin); writes
 //! `Composite::output`, the frame with glare (cd/m², margin cropped).
 //!
-//! The PSF is resampled to the image's angular grid (area-weighted, see `convolve`), each channel
+//! The kernel is the colour PSF on the image's angular grid: binned there straight from the bands' PSFs
+//! where the world holds a [`BinnedPsf`] (`Composite::for_world` inserts one for the scaled mode; see
+//! `crate::spectral::binned`), else `Psf::rgb` resampled (area-weighted, see `convolve`); each channel
 //! normalised to sum 1, and convolved (linear FFT convolution) with the pixels brighter than
 //! `glare.threshold_cd_m2`; the others pass through unchanged. Energy is conserved: Σ output = Σ input up
 //! to the light the PSF carries beyond the frame. A closed eye (a full blink: no light through the pupil)
@@ -20,11 +22,12 @@ use crate::glare::composite::{
     Composite, SourceFrame, brightness_gain, crop_and_restore, is_bright, normalise_kernels,
     split_bright,
 };
-use crate::psf::{Psf, WidePsf};
+use crate::psf::{BinnedPsf, Psf, WidePsf};
 
 /// Composites this frame's glare.
 pub fn convolve_glare(
     psf: Res<Psf>,
+    binned: Option<Res<BinnedPsf>>,
     wide_psf: Option<Res<WidePsf>>,
     source: Res<SourceFrame>,
     mut composite: ResMut<Composite>,
@@ -52,10 +55,21 @@ pub fn convolve_glare(
     let k = 2 * r + 1;
     // The kernel: the PSF on the image's grid, each channel summing to 1.
     *closed = psf.transmitted_mm2 <= 0.0;
-    {
-        let [k0, k1, k2] = kernels;
-        let [p0, p1, p2] = &psf.rgb;
-        resampler.resample([p0, p1, p2], [k0, k1, k2]);
+    match binned.as_deref() {
+        Some(binned) => {
+            assert_eq!(
+                binned.integrator.r, r,
+                "the binned PSF's kernel does not match the composite's"
+            );
+            for (kernel, plane) in kernels.iter_mut().zip(&binned.rgb) {
+                kernel.copy_from_slice(plane);
+            }
+        }
+        None => {
+            let [k0, k1, k2] = kernels;
+            let [p0, p1, p2] = &psf.rgb;
+            resampler.resample([p0, p1, p2], [k0, k1, k2]);
+        }
     }
     if let Some(mask) = taper_mask {
         for kernel in kernels.iter_mut() {

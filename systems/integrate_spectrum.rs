@@ -9,6 +9,9 @@
 //! Each band is normalised to unit luminance and weighted by the luminance its samples carry (Σ wY times
 //! their footprint energies), so with one band this is the single rescaled FFT. Without chromatic
 //! aberration all samples share one band with the reference phase, which is `Psf::mono` itself.
+//! With a [`BinnedPsf`] in the world (the glare stage's near kernel) the scaled mode also bins each band
+//! straight onto the kernel's grid (`crate::spectral::binned`), and the N × N colour PSF is made only
+//! where `Optics::rgb_wanted` says a PSF file reads it.
 //! Exact mode: for each wavelength the field is rebuilt with aᵢ and transformed by the centred scaled DFT
 //! with α = λ₀/λᵢ (see `czt`), which lands directly on the reference angular grid:
 //! F_λ[K] = α²|Y[K]|²/(N² Σ|P|²), zero beyond the aperture's Nyquist angle (|K|·α > N/2).
@@ -25,7 +28,7 @@ use crate::psf::fft2::transpose_parallel;
 use rustfft::num_complex::Complex32;
 use std::ops::Range;
 
-use crate::psf::{BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance};
+use crate::psf::{BAND_BATCH, BandLane, BinnedPsf, Optics, Psf, PsfPlans, normalise_luminance};
 use crate::spectral::lca::{Band, plan_bands};
 
 /// The colour PSF of this frame.
@@ -35,6 +38,7 @@ pub fn integrate_spectrum(
     mut plans: ResMut<PsfPlans>,
     mut psf: ResMut<Psf>,
     mut warnings: ResMut<Warnings>,
+    mut binned: Option<ResMut<BinnedPsf>>,
 ) {
     if optics.mono_only {
         return;
@@ -51,13 +55,27 @@ pub fn integrate_spectrum(
         );
     }
     let Psf { mono, rgb, .. } = &mut *psf;
+    let binned = binned.as_deref_mut();
+    let rgb = (optics.rgb_wanted || binned.is_none()).then_some(rgb);
     match optics.chromatic {
-        // Normalised inside (folded into the wavelength weights).
-        Chromatic::Scaled if !optics.has_lca() => plans.lane.scaled.integrate(mono, rgb),
-        Chromatic::Scaled => banded(&grid, radius_mm, &mut plans, rgb),
+        // Normalised inside (folded into the wavelength weights); the mono PSF sums to 1.
+        Chromatic::Scaled if !optics.has_lca() => {
+            if let Some(rgb) = rgb {
+                plans.lane.scaled.integrate(mono, rgb);
+            }
+            if let Some(BinnedPsf { integrator, rgb }) = binned {
+                integrator.clear();
+                let luminance = integrator.add_band(0..optics.samples.len(), mono, 1.0);
+                integrator.finish(luminance, false, rgb);
+            }
+        }
+        Chromatic::Scaled => banded(&grid, radius_mm, &mut plans, rgb, binned),
         Chromatic::Exact => {
-            exact(&optics, &grid, &mut plans, rgb);
-            normalise_luminance(rgb, optics.xyz_to_rgb);
+            // `BinnedPsf::insert` leaves the exact mode out, so its colour PSF is always made.
+            if let Some(rgb) = rgb {
+                exact(&optics, &grid, &mut plans, rgb);
+                normalise_luminance(rgb, optics.xyz_to_rgb);
+            }
         }
     }
 }
@@ -121,17 +139,31 @@ fn warn_chromatic_aliasing(
 }
 
 /// The scaled mode with wavelength bands: one FFT per band, rescaled to its samples and summed as XYZ in
-/// `rgb`, converted and normalised after the last band. Bands go in batches of [`BAND_BATCH`]: each is
-/// transformed into its own PSF plane, then one pass over the rows adds the whole batch (the planes are
-/// read and written once per batch). With a second lane (`PsfPlans::pair`) a batch's bands are
-/// transformed two at a time, the odd ones in that lane, whose gains are then copied over. Every pixel
-/// adds the bands in order and the luminances are summed in band order, so the bits are the same on any
-/// number of threads.
-fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {
-    for plane in rgb.iter_mut() {
-        plane.fill(0.0);
+/// `rgb` (where given), converted and normalised after the last band, and binned onto the kernel's grid
+/// in `binned` (where given). Bands go in batches of [`BAND_BATCH`]: each is transformed into its own
+/// PSF plane, then one pass over the rows adds the whole batch (the planes are read and written once per
+/// batch). With a second lane (`PsfPlans::pair`) a batch's bands are transformed two at a time, the odd
+/// ones in that lane, whose gains are then copied over. Every pixel adds the bands in order and the
+/// luminances are summed in band order, so the bits are the same on any number of threads.
+fn banded(
+    grid: &ApertureGrid,
+    radius_mm: f64,
+    plans: &mut PsfPlans,
+    mut rgb: Option<&mut [Vec<f32>; 3]>,
+    mut binned: Option<&mut BinnedPsf>,
+) {
+    if let Some(rgb) = rgb.as_deref_mut() {
+        for plane in rgb.iter_mut() {
+            plane.fill(0.0);
+        }
+    }
+    if let Some(binned) = binned.as_deref_mut() {
+        binned.integrator.clear();
     }
     if grid.transmitted_mm2 <= 0.0 {
+        if let Some(BinnedPsf { integrator, rgb }) = binned {
+            integrator.finish(0.0, true, rgb);
+        }
         return;
     }
     let PsfPlans {
@@ -144,40 +176,69 @@ fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [
         ..
     } = plans;
     plan_bands(coefficients, band_tolerances, radius_mm, bands);
-    let mut luminance = 0.0f64;
+    let gains = rgb.is_some();
+    let (mut luminance, mut binned_luminance) = (0.0f64, 0.0f64);
     for batch in bands.chunks(band_monos.len()) {
         let monos = &mut band_monos[..batch.len()];
+        let mut totals = [0.0f64; BAND_BATCH];
         match pair.as_deref_mut() {
             Some(second) => {
-                for (two, planes) in batch.chunks(2).zip(monos.chunks_mut(2)) {
+                for ((two, planes), sums) in batch
+                    .chunks(2)
+                    .zip(monos.chunks_mut(2))
+                    .zip(totals.chunks_mut(2))
+                {
                     let (first, rest) = planes.split_at_mut(1);
                     let (a, b) = rayon::join(
-                        || one_band(grid, &two[0], lane, &mut first[0]),
+                        || one_band(grid, &two[0], lane, &mut first[0], gains),
                         || match (two.get(1), rest.first_mut()) {
-                            (Some(band), Some(mono)) => one_band(grid, band, second, mono),
-                            _ => 0.0,
+                            (Some(band), Some(mono)) => one_band(grid, band, second, mono, gains),
+                            _ => (0.0, 0.0),
                         },
                     );
-                    luminance += a;
-                    luminance += b;
-                    if let Some(band) = two.get(1) {
+                    luminance += a.1;
+                    luminance += b.1;
+                    sums[0] = a.0;
+                    if let Some(sum) = sums.get_mut(1) {
+                        *sum = b.0;
+                    }
+                    if let (Some(band), true) = (two.get(1), gains) {
                         lane.scaled.take_gains(&second.scaled, band.samples.clone());
                     }
                 }
             }
             None => {
-                for (band, mono) in batch.iter().zip(monos.iter_mut()) {
-                    luminance += one_band(grid, band, lane, mono);
+                for ((band, mono), sum) in batch.iter().zip(monos.iter_mut()).zip(&mut totals) {
+                    let (total, l) = one_band(grid, band, lane, mono, gains);
+                    luminance += l;
+                    *sum = total;
                 }
             }
         }
-        let parts: [(Range<usize>, &[f32]); BAND_BATCH] =
-            std::array::from_fn(|k| match batch.get(k) {
-                Some(band) => (band.samples.clone(), monos[k].as_slice()),
-                None => (0..0, &[][..]),
-            });
-        lane.scaled.accumulate_bands(&parts[..batch.len()], rgb);
+        if let Some(rgb) = rgb.as_deref_mut() {
+            let parts: [(Range<usize>, &[f32]); BAND_BATCH] =
+                std::array::from_fn(|k| match batch.get(k) {
+                    Some(band) => (band.samples.clone(), monos[k].as_slice()),
+                    None => (0..0, &[][..]),
+                });
+            lane.scaled.accumulate_bands(&parts[..batch.len()], rgb);
+        }
+        if let Some(binned) = binned.as_deref_mut() {
+            for ((band, mono), &total) in batch.iter().zip(monos.iter()).zip(&totals) {
+                let scale = if total > 0.0 { 1.0 / total } else { 0.0 };
+                binned_luminance += binned
+                    .integrator
+                    .add_band(band.samples.clone(), mono, scale);
+            }
+        }
     }
+    if let Some(BinnedPsf { integrator, rgb }) = binned {
+        // The bands' PSFs are transposed (see `one_band`), so is what they added.
+        integrator.finish(binned_luminance, true, rgb);
+    }
+    let Some(rgb) = rgb else {
+        return;
+    };
     lane.scaled.finish_bands(rgb, luminance);
     // The bands were summed transposed (see `one_band`); each plane is turned back once, through a band
     // PSF's plane (free now) and a swap of the two buffers.
@@ -189,14 +250,21 @@ fn banded(grid: &ApertureGrid, radius_mm: f64, plans: &mut PsfPlans, rgb: &mut [
 }
 
 /// Band `band`'s field transformed in `lane` into `mono` (its power, not divided by its sum: the gains
-/// carry the normalisation), with its samples' gains set in the lane's integrator; returns the luminance
-/// they carry.
+/// carry the normalisation), with its samples' gains set in the lane's integrator where `gains` (the N × N
+/// colour PSF is made); returns the plane's sum and the luminance its samples carry there (0 without
+/// gains).
 ///
 /// The band's PSF is kept transposed (`Fft2::power_centred_transposed`, which skips the FFT's strided
 /// last transpose): the rescale maps both axes alike (one `AxisMap` per wavelength, centred on N/2) and
 /// its gains are sums that do not depend on the axes' order, so the XYZ planes hold the transpose of the
 /// colour PSF, and `banded` turns them back once per frame instead of once per band.
-fn one_band(grid: &ApertureGrid, band: &Band, lane: &mut BandLane, mono: &mut [f32]) -> f64 {
+fn one_band(
+    grid: &ApertureGrid,
+    band: &Band,
+    lane: &mut BandLane,
+    mono: &mut [f32],
+    gains: bool,
+) -> (f64, f64) {
     let BandLane {
         fft,
         scaled,
@@ -214,7 +282,12 @@ fn one_band(grid: &ApertureGrid, band: &Band, lane: &mut BandLane, mono: &mut [f
     let fill =
         |first: usize, rows: &mut [Complex32]| field_rows(t, g.n, bbox, factors, first, rows);
     let total = fft.power_centred_transposed(work, (r0, r1), mono, Some(&fill));
-    scaled.band_gains(band.samples.clone(), mono, total)
+    let luminance = if gains {
+        scaled.band_gains(band.samples.clone(), mono, total)
+    } else {
+        0.0
+    };
+    (total, luminance)
 }
 
 fn exact(optics: &Optics, grid: &ApertureGrid, plans: &mut PsfPlans, rgb: &mut [Vec<f32>; 3]) {

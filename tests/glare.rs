@@ -402,3 +402,165 @@ fn no_output_sample_is_negative_where_the_kernel_is() {
         out.rgb[30 * 80 + 40]
     );
 }
+
+/// The default eye's colour PSF on the kernel grid of frames of `height` lines at `vfov_deg` (frame 3,
+/// each channel normalised to 1): as the composite reads it (binned from the bands' PSFs where the
+/// scaled mode inserts a `BinnedPsf`) and the N × N colour PSF resampled to that grid.
+fn kernel_and_resampled(
+    config: &eyeglare::Config,
+    height: usize,
+    vfov_deg: f64,
+) -> (Option<[Vec<f32>; 3]>, [Vec<f32>; 3]) {
+    let mut sim = eyeglare::Simulation::new(config);
+    eyeglare::psf::insert_optics(&mut sim.world, config, false).expect("optics");
+    let composite = Composite::for_world(
+        &mut sim.world,
+        height,
+        height,
+        vfov_deg,
+        &config.glare,
+        false,
+    );
+    let (q, r) = (composite.q, composite.r);
+    sim.world.insert_resource(composite);
+    sim.world.insert_resource(SourceFrame {
+        image: HdrImage::new(height, height),
+        margin: 0,
+    });
+    sim.fast_forward_to(2);
+    sim.step();
+    let unit = |mut v: Vec<f32>| {
+        let s: f64 = v.iter().map(|&x| f64::from(x)).sum();
+        v.iter_mut().for_each(|x| *x = (f64::from(*x) / s) as f32);
+        v
+    };
+    let psf = sim.world.resource::<Psf>();
+    let resampled = std::array::from_fn(|c| unit(resample_psf(&psf.rgb[c], psf.n, q, r)));
+    let binned = sim
+        .world
+        .get_resource::<eyeglare::psf::BinnedPsf>()
+        .map(|b| std::array::from_fn(|c| unit(b.rgb[c].clone())));
+    (binned, resampled)
+}
+
+/// The relative L2 distance of `a` from `b`.
+fn relative_l2(a: &[f32], b: &[f32]) -> f64 {
+    let (mut d2, mut s2) = (0.0f64, 0.0f64);
+    for (a, b) in a.iter().zip(b) {
+        d2 += (f64::from(*a) - f64::from(*b)).powi(2);
+        s2 += f64::from(*b).powi(2);
+    }
+    (d2 / s2).sqrt()
+}
+
+#[test]
+fn the_binned_kernel_is_the_resampled_colour_psf_and_as_close_to_the_exact_mode() {
+    // The composite's near kernel comes straight from the bands' PSFs (whole cells of each band's PSF
+    // mapped to each wavelength's scale); the path it replaced rescales point samples onto the N × N
+    // grid and resamples them: they differ only inside a PSF sample. Against the exact mode (one
+    // chirp-z transform per wavelength, resampled), whose distance from both is the bands' own error,
+    // the binned kernel is no further than the resampled one, within half a per cent. (Without
+    // chromatic aberration, whose one band keeps the short wavelengths' sharp cores, the binned kernel
+    // is 10× closer to the exact mode in B: 9.4e-4 against 9.1e-3.)
+    let config = eyeglare::Config::default();
+    let mut exact = config.clone();
+    exact.optics.chromatic = eyeglare::config::Chromatic::Exact;
+    let mut scaled_up = config.clone();
+    scaled_up.glare.scale = 4.0;
+    let mut one_band = config.clone();
+    one_band.optics.lca = false;
+    for (config, height, vfov, tolerance) in [
+        (&config, 512, 40.0, 0.005),
+        (&config, 600, 9.0, 0.015),
+        (&config, 720, 3.0, 0.04),
+        (&scaled_up, 512, 40.0, 0.012),
+        (&one_band, 512, 40.0, 0.012),
+    ] {
+        let (binned, resampled) = kernel_and_resampled(config, height, vfov);
+        let binned = binned.expect("the scaled mode bins its kernel");
+        let truth = (config.glare.scale == 1.0).then(|| {
+            let mut exact = exact.clone();
+            exact.optics.lca = config.optics.lca;
+            let (none, truth) = kernel_and_resampled(&exact, height, vfov);
+            assert!(none.is_none(), "the exact mode resamples its colour PSF");
+            truth
+        });
+        for c in 0..3 {
+            let apart = relative_l2(&binned[c], &resampled[c]);
+            let what = format!(
+                "{height} lines at {vfov}°, scale {}, channel {c}",
+                config.glare.scale
+            );
+            assert!(
+                apart < tolerance,
+                "{what}: binned and resampled {apart:.2e} apart"
+            );
+            if let Some(truth) = &truth {
+                let (b, r) = (
+                    relative_l2(&binned[c], &truth[c]),
+                    relative_l2(&resampled[c], &truth[c]),
+                );
+                println!(
+                    "{what}: apart {apart:.2e}; from the exact mode: binned {b:.2e}, resampled {r:.2e}"
+                );
+                assert!(
+                    b < r + 0.005,
+                    "{what}: binned {b:.2e} from the exact mode, resampled {r:.2e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn frames_without_the_psf_files_colour_psf_are_the_same_bits() {
+    // `glare.write_psf = false` skips the N × N colour PSF that only the PSF files read: the frames
+    // are those of a run that makes it, bit for bit, with and without chromatic aberration.
+    for lca in [true, false] {
+        let mut config = eyeglare::Config::default();
+        config.aperture.grid = 128;
+        config.optics.lca = lca;
+        let frames = |kernel_only: bool| {
+            let mut sim = eyeglare::Simulation::new(&config);
+            eyeglare::psf::insert_optics(&mut sim.world, &config, false).expect("optics");
+            eyeglare::psf::colour_psf_only(&mut sim.world);
+            if kernel_only {
+                eyeglare::psf::binned_kernel_only(&mut sim.world);
+            }
+            let composite =
+                Composite::for_world(&mut sim.world, 96, 64, 20.0, &config.glare, false);
+            sim.world.insert_resource(composite);
+            let mut image = HdrImage::new(96, 64);
+            image.rgb[30 * 96 + 40] = [1e5, 5e4, 2e4];
+            image
+                .rgb
+                .iter_mut()
+                .skip(7)
+                .step_by(13)
+                .for_each(|p| *p = [3.0, 2.0, 1.0]);
+            sim.world.insert_resource(SourceFrame { image, margin: 0 });
+            (0..3)
+                .map(|_| {
+                    sim.step();
+                    let rgb = sim.world.resource::<Psf>().rgb[1].iter().any(|&v| v != 0.0);
+                    let out = &sim.world.resource::<Composite>().output.rgb;
+                    (
+                        out.iter()
+                            .flatten()
+                            .map(|v| v.to_bits())
+                            .collect::<Vec<_>>(),
+                        rgb,
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let (full, kernel_only) = (frames(false), frames(true));
+        for (f, ((a, made), (b, skipped))) in full.iter().zip(&kernel_only).enumerate() {
+            assert!(a == b, "lca {lca}, frame {f}: the frames differ");
+            assert!(
+                *made && !*skipped,
+                "lca {lca}: the N × N colour PSF made {made}, skipped {skipped}"
+            );
+        }
+    }
+}

@@ -94,8 +94,12 @@ pub fn frame_world_with(w: usize, h: usize, config: &Config) -> Simulation {
     let config = config.clone();
     let mut sim = Simulation::new(&config);
     insert_optics(&mut sim.world, &config, false).expect("default optics");
-    // As `apply` runs it: no mono PSF where the colour PSF does not need it.
+    // As `apply` runs it: no mono PSF where the colour PSF does not need it, and no N × N colour PSF
+    // where no PSF file is written (`glare.write_psf = false`).
     eyeglare::psf::colour_psf_only(&mut sim.world);
+    if !config.glare.write_psf {
+        eyeglare::psf::binned_kernel_only(&mut sim.world);
+    }
     let mut image = HdrImage::new(w, h);
     for (i, p) in image.rgb.iter_mut().enumerate() {
         let (x, y) = (i % w, i / w);

@@ -100,7 +100,22 @@ pub fn time_stages(
         &config.glare,
         false,
     );
+    let k = 2 * composite.r + 1;
     sim.world.insert_resource(composite);
+    // The colour PSF as a glare run makes it: binned onto the kernel's grid, and N × N as well only
+    // for the PSF files (`glare.write_psf`).
+    if !config.glare.write_psf {
+        crate::psf::binned_kernel_only(&mut sim.world);
+    }
+    let mut colour = system_schedule(integrate_spectrum);
+    push(
+        if config.glare.write_psf {
+            format!("32-λ RGB PSF ({n}²) and kernel ({k}²)")
+        } else {
+            format!("32-λ kernel ({k}², glare.write_psf off)")
+        },
+        median_of(runs, || colour.run(&mut sim.world)),
+    );
     let mut convolve = system_schedule(convolve_glare);
     push(
         format!("convolve glare ({width} x {height})"),
@@ -108,8 +123,13 @@ pub fn time_stages(
     );
     // As `apply` runs it: no mono PSF where the colour PSF does not need it.
     crate::psf::colour_psf_only(&mut sim.world);
+    let files = if config.glare.write_psf {
+        ", PSF file's N² colour PSF"
+    } else {
+        ""
+    };
     push(
-        format!("whole glare frame ({width} x {height}, {n}² PSF)"),
+        format!("whole glare frame ({width} x {height}, {n}² PSF{files})"),
         median_of(runs, || {
             sim.step();
         }),

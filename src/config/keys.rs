@@ -159,6 +159,7 @@ pub const KEYS: &[KeySpec] = &[
     k("glare.threshold_cd_m2",          Range(0.0, 1e12),                      "convolve only pixels brighter than this, cd/m²; 0 = all"),
     k("glare.max_margin_px",            Range(0.0, 4096.0),                    "largest margin rendered around the frame, pixels"),
     k("glare.write_glare_only",         Bool,                                  "also write glare_NNNN.exr (the glare alone)"),
+    k("glare.write_psf",                Bool,                                  "write psf/psf_NNNN.exr (the PSF each frame was convolved with)"),
     k("glare.brightness",               Choice(&["retinal", "normalised"]),    "frame scales with the transmitted light (retinal) or never (normalised)"),
     k("tonemap.model",                  Choice(&["night-vision", "filmic", "gamma"]), "PNG display model: what the adapted eye sees (mesopic colour, brightness, acuity), or a filmic or gamma 2.2 curve"),
     k("tonemap.display_peak_cd_m2",     Range(1.0, 10000.0),                   "night-vision: the display's white luminance, cd/m²"),

@@ -140,6 +140,9 @@ pub struct GlareConfig {
     pub max_margin_px: u32,
     /// Also write the glare alone (frame with glare minus frame without), glare_NNNN.exr. Default false.
     pub write_glare_only: bool,
+    /// Write the PSF each frame was convolved with, psf/psf_NNNN.exr. Default true. Off, a frame's
+    /// colour PSF is made only on the kernel's grid (see `crate::spectral::binned`), not N × N.
+    pub write_psf: bool,
     /// "retinal" (the frame scales with the transmitted light relative to the adapted open eye) or
     /// "normalised" (the kernel only redistributes). Default "retinal".
     pub brightness: Brightness,
@@ -152,6 +155,7 @@ impl Default for GlareConfig {
             threshold_cd_m2: 0.0,
             max_margin_px: 256,
             write_glare_only: false,
+            write_psf: true,
             brightness: Brightness::Retinal,
         }
     }

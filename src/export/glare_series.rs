@@ -199,6 +199,10 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
         }
         insert_optics(&mut sim.world, &config, false)?;
         crate::psf::colour_psf_only(&mut sim.world);
+        if !config.glare.write_psf {
+            // Nothing reads the N × N colour PSF: the kernel is binned from the bands' PSFs.
+            crate::psf::binned_kernel_only(&mut sim.world);
+        }
         let composite = Composite::for_world(
             &mut sim.world,
             width,
@@ -318,7 +322,8 @@ pub fn glare_series(
         ..RunRecord::new(command, &run.config, frames)
     };
     let _lock = prepare_output(out, options, &start)?;
-    if !glare.no_glare {
+    let psf_files = !glare.no_glare && run.config.glare.write_psf;
+    if psf_files {
         let psf_dir = out.join("psf");
         std::fs::create_dir_all(&psf_dir).map_err(|e| Error::Write {
             path: psf_dir.clone(),
@@ -327,7 +332,7 @@ pub fn glare_series(
     }
     let files = FrameFiles::Glare {
         out: out.to_path_buf(),
-        psf: !glare.no_glare,
+        psf: psf_files,
         glare_only: run.config.glare.write_glare_only,
     };
     let writer = FrameWriter {
@@ -371,7 +376,8 @@ pub fn glare_series(
     }
     print_warnings(&run.sim);
     if !options.quiet {
-        print_summary(out, &paths, rows, (run.width, run.height), glare.no_glare);
+        let what = (glare.no_glare, psf_files);
+        print_summary(out, &paths, rows, (run.width, run.height), what);
     }
     Ok(())
 }
@@ -382,7 +388,7 @@ fn print_summary(
     paths: &[PathBuf],
     rows: u64,
     (width, height): (usize, usize),
-    no_glare: bool,
+    (no_glare, psf_files): (bool, bool),
 ) {
     println!(
         "{rows} frames, {width} x {height}, {}",
@@ -391,7 +397,7 @@ fn print_summary(
     println!(
         "  {}/frame_NNNN.exr (+ .png){}",
         out.display(),
-        if no_glare { "" } else { ", psf/psf_NNNN.exr" }
+        if psf_files { ", psf/psf_NNNN.exr" } else { "" }
     );
     for p in paths {
         println!("  {}", p.display());

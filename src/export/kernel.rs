@@ -2,7 +2,9 @@
 //! that `render` and `apply` convolve that frame with, for tools that convolve (OpenImageIO, Nuke).
 //!
 //! The kernel is evaluated at full resolution on the camera's pixel grid, as the oracle of the composite
-//! stage is (`tests/wide.rs`): the near field resampled area-weighted to the pixel pitch, tapered, each
+//! stage is (`tests/wide.rs`): the near field on the pixel pitch (binned from the bands' PSFs as the
+//! composite stage bins it, `crate::spectral::binned`; the exact mode's colour PSF resampled
+//! area-weighted), tapered, each
 //! channel normalised to 1 and weighted by its share w_c, plus the wide part W_c(θ) Ω at every pixel
 //! (θ = atan(d·t), Ω = t² cos³θ for a rectilinear pixel of tangent pitch t at distance d pixels;
 //! integrated on at least 2 × 2 points per pixel, 4 × 4 within 40 pixels and 16 × 16 within 3, more
@@ -29,7 +31,7 @@ use crate::glare::convolve::resample::{kernel_radius, resample_psf};
 use crate::io::atomic::write_atomic;
 use crate::io::exr::psf_exr_bytes;
 use crate::psf::radial::taper;
-use crate::psf::{Psf, WidePsf, insert_optics};
+use crate::psf::{BinnedPsf, Psf, WidePsf, insert_optics};
 use crate::schedule::Simulation;
 
 /// A camera's pixel pitch.
@@ -98,6 +100,16 @@ fn points(d: usize, deg_px: f64) -> usize {
     ((deg_px / spacing).ceil() as usize).clamp(least, most)
 }
 
+/// Inserts into `sim` (optics inserted, no frame run yet) the [`BinnedPsf`] of the near kernel that
+/// [`frame_kernel`] makes at tangent pitch `tan_px` and `glare.scale` `scale`, so that its frames bin
+/// their colour PSF onto that grid as `render` and `apply` do.
+pub fn binned_kernel_grid(sim: &mut Simulation, tan_px: f64, scale: f64) {
+    let psf = sim.world.resource::<Psf>();
+    let q = psf.degrees_per_pixel * scale / tan_px.atan().to_degrees();
+    let rn = kernel_radius(psf.n, q);
+    BinnedPsf::insert(&mut sim.world, q, rn);
+}
+
 /// The composite kernel of the frame in `sim` (optics inserted, frame run) at tangent pitch `tan_px`
 /// and `glare.scale` `scale`.
 pub fn frame_kernel(
@@ -115,9 +127,17 @@ pub fn frame_kernel(
     let rn = kernel_radius(psf.n, q);
     let kn = 2 * rn + 1;
     let theta_deg = |dx: f64, dy: f64| ((dx * dx + dy * dy).sqrt() * tan_px).atan().to_degrees();
-    // The near part, as the composite stage makes it.
+    // The near part, as the composite stage makes it: binned from the bands' PSFs where the frame was
+    // run with a `BinnedPsf` of this grid ([`binned_kernel_grid`]), else the colour PSF resampled.
+    let binned = sim
+        .world
+        .get_resource::<BinnedPsf>()
+        .filter(|b| b.integrator.r == rn && b.integrator.q == q);
     let near: [Vec<f64>; 3] = std::array::from_fn(|c| {
-        let mut k = resample_psf(&psf.rgb[c], psf.n, q, rn);
+        let mut k = match binned {
+            Some(binned) => binned.rgb[c].clone(),
+            None => resample_psf(&psf.rgb[c], psf.n, q, rn),
+        };
         if let Some(model) = model {
             for (p, v) in k.iter_mut().enumerate() {
                 let (dx, dy) = ((p % kn) as f64 - rn as f64, (p / kn) as f64 - rn as f64);
@@ -236,6 +256,7 @@ pub fn write_kernel(
     let mut sim = Simulation::new(config);
     insert_optics(&mut sim.world, config, false)?;
     crate::psf::colour_psf_only(&mut sim.world);
+    binned_kernel_grid(&mut sim, options.pitch.tan_per_px(), config.glare.scale);
     let reference_mm2 = pupil_area_mm2(open_pupil_mm(&mut sim.world));
     if options.frame > 0 {
         sim.fast_forward_to(options.frame - 1);

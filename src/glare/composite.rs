@@ -170,7 +170,8 @@ impl Composite {
 impl Composite {
     /// The composite stage for a world with optics (its PSF size, its wide part and the pupil's mean
     /// diameter as spawned, the adapted open eye of `glare.brightness = "retinal"`): frames of
-    /// `width` × `height` at vertical field `vfov_deg`; see [`Composite::new`].
+    /// `width` × `height` at vertical field `vfov_deg`; see [`Composite::new`]. Inserts the
+    /// [`crate::psf::BinnedPsf`] of its kernel's grid (scaled mode), whose kernel the stage then reads.
     pub fn for_world(
         world: &mut World,
         width: usize,
@@ -185,7 +186,7 @@ impl Composite {
         };
         let open_pupil = open_pupil_mm(world);
         let wide = world.resource::<crate::psf::WidePsf>().model.clone();
-        Self::new(
+        let composite = Self::new(
             width,
             height,
             vfov_deg,
@@ -195,7 +196,11 @@ impl Composite {
             with_margin,
             wide.as_ref(),
             open_pupil,
-        )
+        );
+        // The near kernel binned straight from the bands' PSFs (scaled mode), not resampled from the
+        // N × N colour PSF.
+        crate::psf::BinnedPsf::insert(world, composite.q, composite.r);
+        composite
     }
 }
 
