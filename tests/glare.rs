@@ -461,8 +461,11 @@ fn the_binned_kernel_is_the_resampled_colour_psf_and_as_close_to_the_exact_mode(
     // chirp-z transform per wavelength, resampled), whose distance from both is the bands' own error,
     // the binned kernel is no further than the resampled one, within half a per cent. (Without
     // chromatic aberration, whose one band keeps the short wavelengths' sharp cores, the binned kernel
-    // is 10× closer to the exact mode in B: 9.4e-4 against 9.1e-3.)
+    // is 10× closer to the exact mode in B: 9.4e-4 against 9.1e-3.) Kernels too wide for binning to
+    // pay (720 lines at 3°: 649 pixels across) are resampled from the N × N colour PSF.
     let config = eyeglare::Config::default();
+    let (binned, _) = kernel_and_resampled(&config, 720, 3.0);
+    assert!(binned.is_none(), "a 649-pixel kernel was binned");
     let mut exact = config.clone();
     exact.optics.chromatic = eyeglare::config::Chromatic::Exact;
     let mut scaled_up = config.clone();
@@ -472,12 +475,11 @@ fn the_binned_kernel_is_the_resampled_colour_psf_and_as_close_to_the_exact_mode(
     for (config, height, vfov, tolerance) in [
         (&config, 512, 40.0, 0.005),
         (&config, 600, 9.0, 0.015),
-        (&config, 720, 3.0, 0.04),
         (&scaled_up, 512, 40.0, 0.012),
         (&one_band, 512, 40.0, 0.012),
     ] {
         let (binned, resampled) = kernel_and_resampled(config, height, vfov);
-        let binned = binned.expect("the scaled mode bins its kernel");
+        let binned = binned.expect("the scaled mode bins its kernel where that pays");
         let truth = (config.glare.scale == 1.0).then(|| {
             let mut exact = exact.clone();
             exact.optics.lca = config.optics.lca;

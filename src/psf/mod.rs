@@ -359,13 +359,16 @@ pub struct BinnedPsf {
 impl BinnedPsf {
     /// Inserts the binned PSF for kernels of half-width `r` at `q` image pixels per reference PSF
     /// sample into a world with optics, where the colour PSF is the scaled one (the exact mode's
-    /// per-wavelength transforms are resampled from `Psf::rgb` instead); returns whether it did.
+    /// per-wavelength transforms are resampled from `Psf::rgb` instead) and binning costs less than
+    /// the N × N colour PSF's resampling ([`crate::spectral::binned::binning_pays`]: kernels up to
+    /// about 200 pixels across at 512²); returns whether it did.
     pub fn insert(world: &mut World, q: f64, r: usize) -> bool {
         let optics = world.resource::<Optics>();
-        if optics.chromatic != Chromatic::Scaled || optics.mono_only {
+        let n = world.resource::<Psf>().n;
+        let pays = crate::spectral::binned::binning_pays(n, 2 * r + 1, optics.samples.len());
+        if optics.chromatic != Chromatic::Scaled || optics.mono_only || !pays {
             return false;
         }
-        let n = world.resource::<Psf>().n;
         let integrator = BinnedChromatic::new(
             n,
             q,

@@ -251,6 +251,19 @@ fn weighted_rows(
     }
 }
 
+/// Whether binning each wavelength onto a kernel of side `k` costs less than rescaling the `samples`
+/// wavelengths onto the N × N grid and resampling its three planes once (a choice from the operation
+/// counts): binning takes about 2(kN + k²) multiply-adds per wavelength (a cell covers one or two
+/// pixels where the kernel's pixels are finer than the PSF's, and a pixel many cells where they are
+/// coarser, whose sum over the pixels is the same), the N × N path N² gathered samples per wavelength
+/// plus 2(kN + k²) per channel. So binning pays for kernels up to about k = 200 at N = 512 and 32
+/// wavelengths, which holds at the demo's 40° (k = 35 at 540 lines, 73 at 1080) and 9° at 600 lines
+/// (k = 181), not at 3° on 720 lines (k = 649), where `apply` took 15–19 ms more per frame binned.
+pub fn binning_pays(n: usize, k: usize, samples: usize) -> bool {
+    let (n, k, s) = (n as f64, k as f64, samples as f64);
+    2.0 * s * (k * n + k * k) < s * n * n + 6.0 * (k * n + k * k)
+}
+
 /// The oracle of one wavelength's kernel: K[a, b] = Σᵢⱼ β(i, a)·β(j, b)·F[i, j] over the footprint,
 /// every cell against every kernel pixel, in f64, with the overlaps measured in reference samples
 /// (cell i spans [(i − c − ½)/s, (i − c + ½)/s], pixel a spans [(a − r − ½)/q, (a − r + ½)/q]).
