@@ -28,6 +28,7 @@ use crate::error::Error;
 use crate::export::psf_series::psf_header;
 use crate::glare::composite::{brightness_gain, open_pupil_mm, pupil_area_mm2};
 use crate::glare::convolve::resample::{kernel_radius, resample_psf};
+use crate::glare::wide::{CORE_MIN_DEG, FrameGeometry};
 use crate::io::atomic::write_atomic;
 use crate::io::exr::psf_exr_bytes;
 use crate::psf::radial::taper;
@@ -101,13 +102,24 @@ fn points(d: usize, deg_px: f64) -> usize {
 }
 
 /// Inserts into `sim` (optics inserted, no frame run yet) the [`BinnedPsf`] of the near kernel that
-/// [`frame_kernel`] makes at tangent pitch `tan_px` and `glare.scale` `scale`, so that its frames bin
-/// their colour PSF onto that grid as `render` and `apply` do.
+/// [`frame_kernel`] makes at tangent pitch `tan_px` and `glare.scale` `scale`, where the composite
+/// stage bins its kernel at that pitch (its square, at least [`CORE_MIN_DEG`] with a wide part, decides:
+/// [`BinnedPsf::bins`]), so that the near field is the one `render` and `apply` convolve with.
 pub fn binned_kernel_grid(sim: &mut Simulation, tan_px: f64, scale: f64) {
     let psf = sim.world.resource::<Psf>();
     let q = psf.degrees_per_pixel * scale / tan_px.atan().to_degrees();
     let rn = kernel_radius(psf.n, q);
-    BinnedPsf::insert(&mut sim.world, q, rn);
+    let geometry = FrameGeometry {
+        tan_per_px: tan_px,
+        scale,
+    };
+    let composite_r = match sim.world.resource::<WidePsf>().model {
+        Some(_) => rn.max(geometry.pixels(CORE_MIN_DEG).ceil() as usize),
+        None => rn,
+    };
+    if BinnedPsf::bins(&sim.world, 2 * composite_r + 1) {
+        BinnedPsf::insert_unchecked(&mut sim.world, q, rn);
+    }
 }
 
 /// The composite kernel of the frame in `sim` (optics inserted, frame run) at tangent pitch `tan_px`

@@ -19,7 +19,8 @@
 //!   ([`crate::glare::composite::full_kernel_radius`]: at least 1.35° with the wide part, which at a
 //!   narrow field is hundreds of pixels; before it was counted the peak of a 1920 × 1080 `apply` at a
 //!   3° field, 508 MB, was above the 433 MB estimate), and 128 B per pixel of the kernel's square
-//!   (`KERNEL_PIXEL_BYTES`);
+//!   (`KERNEL_PIXEL_BYTES`), and where the near kernel is binned from the bands (`psf::BinnedPsf`)
+//!   36 B more per kernel pixel and 4 B per PSF column and kernel row;
 //! - the rendered scene: about 200 B per triangle (triangles, BVH and prepared copies), and its decoded
 //!   textures (12 B per texel, added by the caller: [`crate::camera::scene::Scene::texture_bytes`]);
 //! - the frames on their way to the writer thread (`WRITE_QUEUE` waiting and one being written, see
@@ -64,7 +65,17 @@ pub fn estimate_bytes(
         )
         .max(m) as u64;
         let (pw, ph) = (fw + 2 * r + 1, fh + 2 * r + 1);
-        bytes += (2 * r + 1).pow(2) * KERNEL_PIXEL_BYTES;
+        let k = 2 * r + 1;
+        bytes += k * k * KERNEL_PIXEL_BYTES;
+        // The near kernel binned from the bands (`psf::BinnedPsf`, scaled mode, where it pays): its
+        // X, Y, Z sums (f64) and R, G, B planes, 36 B per kernel pixel, and a row of the PSF per
+        // kernel row.
+        let n = config.aperture.grid as u64;
+        let scaled = config.optics.chromatic == crate::config::Chromatic::Scaled;
+        let samples = config.optics.wavelengths.max(1) as usize;
+        if scaled && crate::spectral::binned::binning_pays(n as usize, k as usize, samples) {
+            bytes += k * k * 36 + k * n * 4;
+        }
         bytes += 3 * 2 * (pw / 2 + 1) * ph * 8;
     }
     bytes + triangles as u64 * 200

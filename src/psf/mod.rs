@@ -357,18 +357,35 @@ pub struct BinnedPsf {
 }
 
 impl BinnedPsf {
-    /// Inserts the binned PSF for kernels of half-width `r` at `q` image pixels per reference PSF
-    /// sample into a world with optics, where the colour PSF is the scaled one (the exact mode's
-    /// per-wavelength transforms are resampled from `Psf::rgb` instead) and binning costs less than
-    /// the N × N colour PSF's resampling ([`crate::spectral::binned::binning_pays`]: kernels up to
-    /// about 200 pixels across at 512²); returns whether it did.
-    pub fn insert(world: &mut World, q: f64, r: usize) -> bool {
+    /// Whether the glare stage bins a kernel of side `k` in this world (with optics): in the scaled mode
+    /// (the exact mode's per-wavelength transforms are resampled from `Psf::rgb` instead), where binning
+    /// costs less than the N × N colour PSF's resampling ([`crate::spectral::binned::binning_pays`]:
+    /// kernels up to about 200 pixels across at 512²).
+    pub fn bins(world: &World, k: usize) -> bool {
         let optics = world.resource::<Optics>();
         let n = world.resource::<Psf>().n;
-        let pays = crate::spectral::binned::binning_pays(n, 2 * r + 1, optics.samples.len());
-        if optics.chromatic != Chromatic::Scaled || optics.mono_only || !pays {
-            return false;
+        optics.chromatic == Chromatic::Scaled
+            && !optics.mono_only
+            && crate::spectral::binned::binning_pays(n, k, optics.samples.len())
+    }
+
+    /// Inserts the binned PSF for kernels of half-width `r` at `q` image pixels per reference PSF
+    /// sample into a world with optics where the glare stage bins such kernels ([`BinnedPsf::bins`]);
+    /// returns whether it did.
+    pub fn insert(world: &mut World, q: f64, r: usize) -> bool {
+        let bins = Self::bins(world, 2 * r + 1);
+        if bins {
+            Self::insert_unchecked(world, q, r);
         }
+        bins
+    }
+
+    /// Inserts the binned PSF for kernels of half-width `r` at `q` image pixels per reference PSF
+    /// sample, whatever [`BinnedPsf::bins`] says (`eyeglare kernel` asks it for the composite's wider
+    /// square and bins its own).
+    pub fn insert_unchecked(world: &mut World, q: f64, r: usize) {
+        let optics = world.resource::<Optics>();
+        let n = world.resource::<Psf>().n;
         let integrator = BinnedChromatic::new(
             n,
             q,
@@ -382,7 +399,6 @@ impl BinnedPsf {
             integrator,
             rgb: [vec![0.0; k * k], vec![0.0; k * k], vec![0.0; k * k]],
         });
-        true
     }
 }
 
