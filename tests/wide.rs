@@ -798,3 +798,33 @@ fn the_near_field_carries_the_particles_light_as_the_wide_model_does() {
         );
     }
 }
+
+#[test]
+fn a_row_of_the_wide_part_filled_at_once_has_the_bits_of_its_pixels() {
+    // The output pass fills each row's wide part level after level (`WideRow::fill`); each pixel's sum
+    // must be `WideRow::at`'s, bit for bit, on a frame with a middle level (15°) and one without (90°).
+    for (vfov, w, h) in [(15.0, 300usize, 200usize), (90.0, 160, 120)] {
+        let sim = normalised_composite(128, w, h, vfov, 1);
+        let composite = sim.world.resource::<Composite>();
+        let levels = composite.wide.as_ref().expect("a wide part");
+        let m = composite.margin;
+        for y in [0, h / 3, h - 1] {
+            levels.with_row(y + m, |row| {
+                let mut filled = vec![[0f32; 3]; w];
+                row.fill(m, &mut filled);
+                for (x, v) in filled.iter().enumerate() {
+                    let at = row.at(x + m);
+                    assert_eq!(
+                        v.map(f32::to_bits),
+                        at.map(f32::to_bits),
+                        "{vfov}°, row {y}, column {x}"
+                    );
+                }
+                assert!(
+                    filled.iter().any(|v| v[1] > 0.0),
+                    "{vfov}°: row {y} holds no light"
+                );
+            });
+        }
+    }
+}

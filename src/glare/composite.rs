@@ -347,8 +347,11 @@ pub fn crop_and_restore(
                     }
                 }
                 Some(levels) => levels.with_row(y + m, |row| {
-                    for (x, pixel) in dst.iter_mut().enumerate() {
-                        let (q, v) = (pass(x), row.at(x + m));
+                    let mut wide: smallvec::SmallVec<[[f32; 3]; 4096]> =
+                        smallvec::smallvec![[0.0; 3]; w];
+                    row.fill(m, &mut wide);
+                    for ((x, pixel), &v) in dst.iter_mut().enumerate().zip(wide.iter()) {
+                        let q = pass(x);
                         *pixel = [
                             (o0[x] + v[0] + q[0]).max(0.0) * gain,
                             (o1[x] + v[1] + q[1]).max(0.0) * gain,

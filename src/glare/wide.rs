@@ -542,6 +542,23 @@ pub struct WideRow<'a> {
 }
 
 impl WideRow<'_> {
+    /// [`WideRow::at`] for the columns `x0 ..` of `out` (zeroed first), level after level: each pixel
+    /// adds the levels in the same order as `at`, so the bits are its, without a loop over the levels
+    /// and their slicing per pixel (at 1080p the output pass took 9.6 ms with `at`).
+    pub fn fill(&self, x0: usize, out: &mut [[f32; 3]]) {
+        out.fill([0.0; 3]);
+        let len = out.len();
+        for &(offset, cw, columns) in &self.views {
+            let b = &self.blended[offset..offset + 3 * cw];
+            let (r, g, bl) = (&b[..cw], &b[cw..2 * cw], &b[2 * cw..3 * cw]);
+            for (o, &(j0, j1, fx)) in out.iter_mut().zip(&columns[x0..x0 + len]) {
+                o[0] += r[j0] + (r[j1] - r[j0]) * fx;
+                o[1] += g[j0] + (g[j1] - g[j0]) * fx;
+                o[2] += bl[j0] + (bl[j1] - bl[j0]) * fx;
+            }
+        }
+    }
+
     /// The wide part's light at image column `x` (of the frame with margin), per channel: the sum over
     /// the levels of the bilinear interpolation of each one's result divided by its f².
     #[inline]
