@@ -26,8 +26,11 @@
 //!
 //! Cost: separable. Per wavelength and kernel row a, one row t = Σᵢ β(i, a)·F_b[i, ·] over the
 //! footprint's columns (vector multiply-adds; about N² per wavelength in all), then k dot products of t
-//! with β(·, b) (about k·N). At 512² and a 35-pixel kernel that is about a tenth of the rescale onto the
-//! N × N grid. [`binned_naive`] is the oracle: the double sum over cells and pixels, one at a time.
+//! with β(·, b) (about k·N). At 512² and a 35-pixel kernel, at 2 threads, the stage took 10.0 ms with
+//! it beside the N × N path against 9.3 ms without (`eyeglare bench`), and 5.8 ms with it alone against
+//! 8.8 ms for the N × N path alone (criterion `spectral_binned` against `spectral`); for wide kernels
+//! the N × N path is cheaper ([`binning_pays`]). [`binned_naive`] is the oracle: the double sum over
+//! cells and pixels, one at a time.
 
 use std::ops::Range;
 
