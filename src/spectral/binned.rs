@@ -262,6 +262,9 @@ fn weighted_rows(
 /// plus 2(kN + k²) per channel. So binning pays for kernels up to about k = 200 at N = 512 and 32
 /// wavelengths, which holds at the demo's 40° (k = 35 at 540 lines, 73 at 1080) and 9° at 600 lines
 /// (k = 181), not at 3° on 720 lines (k = 649), where `apply` took 15–19 ms more per frame binned.
+/// Measured (criterion `kernel_paths_512_2t`, binned against the N × N stage plus resampling, at 2
+/// threads): k = 35 6.3 against 9.0 ms, 151 7.1 against 9.4, 201 8.3 against 9.2, 301 11.6 against
+/// 9.6; the crossover near k = 230, so the counts' 202 errs to the N × N side.
 pub fn binning_pays(n: usize, k: usize, samples: usize) -> bool {
     let (n, k, s) = (n as f64, k as f64, samples as f64);
     2.0 * s * (k * n + k * k) < s * n * n + 6.0 * (k * n + k * k)
