@@ -1,8 +1,8 @@
 //! Per-frame cost of the glare stage: taking the near kernel (binned onto the image's pixel pitch by the
-//! spectral stage, `spectral::binned`) and the FFT convolution of a 512², 1280 × 720 or 1920 × 1080 HDR frame, on 1 and 2 threads; and the wide part's
-//! two stages (issue 14) at 2 threads: the per-frame sum of the particles' patterns (`sum_wide_scatter`)
-//! and the convolution without the wide part, beside `convolve`, whose difference is its two coarse
-//! levels.
+//! spectral stage, `spectral::binned`) and the FFT convolution of a 512², 1280 × 720 or 1920 × 1080 HDR
+//! frame, on 1 and 2 threads; and the wide part's two stages (issue 14) at 2 threads: the per-frame sum
+//! of the particles' patterns (`sum_wide_scatter`) and the convolution without the wide part, beside
+//! `convolve`, whose difference is its two coarse levels.
 
 mod support;
 

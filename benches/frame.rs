@@ -1,10 +1,10 @@
 //! Per-frame cost of whole frames on 1 and 2 threads: the PSF frame (rasterise, then the 32-λ RGB PSF,
 //! one FFT per wavelength band, N = 256 … 2048; the mono PSF's FFT only where the RGB PSF is made from
-//! it, as `psf` and `apply` run it) and the glare frame (dynamics, the 512² PSF frame, resampling and
-//! FFT convolution of a 512², 1280 × 720 or 1920 × 1080 HDR input, as `eyeglare apply` runs it with
-//! `glare.write_psf = false`: the colour PSF binned onto the kernel's grid only). Side by side at 2
-//! threads: the same with the N × N colour PSF that the default PSF files add, without the eye's
-//! chromatic aberration (one FFT instead of one per wavelength band) and without the wide part.
+//! it, as `psf` and `apply` run it) and the glare frame (dynamics, the 512² PSF's bands binned onto the
+//! image's grid as the near kernel, and the FFT convolution of a 512², 1280 × 720 or 1920 × 1080 HDR
+//! input, as `eyeglare apply` runs it with `glare.write_psf = false`: no N × N colour PSF). Side by
+//! side at 2 threads: the same with the N × N colour PSF that the default PSF files add, without the
+//! eye's chromatic aberration (one FFT instead of one per wavelength band) and without the wide part.
 
 mod support;
 

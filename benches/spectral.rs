@@ -66,7 +66,7 @@ fn kernel_paths(c: &mut Criterion) {
     };
     for &k in sides {
         let r = k / 2;
-        // A pitch whose near PSF fits the kernel (q = r / 260, as a 512² PSF reaches about 256 q).
+        // A pitch whose near PSF about fills the kernel (a 512² PSF reaches about 256.5 q pixels).
         let q = r as f64 / 260.0;
         let mut sim = support::eye(512, 32);
         eyeglare::psf::BinnedPsf::insert_unchecked(&mut sim.world, q, r);
