@@ -454,16 +454,33 @@ fn the_wide_part_hands_over_between_its_levels_without_a_dip() {
 
 #[test]
 fn the_core_hands_over_to_level_1_without_a_dip() {
-    // Where the core ramps out (from the near field's taper's end, 0.53°, to 0.9 of its 1.35° square)
-    // and the middle level (0.16° here) into level 1 (0.32°, factor 20), the levels must still give the
-    // whole kernel: ring means from 0.4° to 1.6° are held to 5 % of the direct evaluation (the near
-    // kernel as the stage made it, plus W(θ)·Ω over each pixel on 6 × 6 points). With the core handing
-    // over straight to level 1 at 0.5°–0.76° (before 2026-12-22) this failed at +11 % at 0.5° and −33 %
-    // at 0.7° (−48 % at 0.4° on a 256² grid); with the wider core but no middle level at −5.1 % at 0.8°.
-    let (w, h, vfov) = (600usize, 600usize, 9.0);
-    let sim = normalised_composite(512, w, h, vfov, 1);
+    // Where the core ramps out (from the near field's taper's end, 0.53°, to 0.9 of its square) into
+    // the middle level, and the middle level into level 1 (0.3°), the levels must still give the whole
+    // kernel: ring means from 0.4° to 1.6° are held to the direct evaluation (the near kernel as the
+    // stage made it, plus W(θ)·Ω over each pixel on 6 × 6 points), in both of `core_plan`'s cases: to
+    // 2 % where the core is the near kernel, 5 % where it reaches 1.35°.
+    // At 9° on 600 lines the near kernel's square (57 pixels, 0.86°) holds the core's ramp over six
+    // pixels of a middle level of two image pixels (0.03°), so the core is the near kernel; at 15°
+    // (0.025° a pixel) it does not, and the core reaches 1.35° with a middle level of 0.15°. With the
+    // core handing over straight to level 1 at 0.5°–0.76° (before 2026-12-22) the 9° frame failed at
+    // +11 % at 0.5° and −33 % at 0.7°; with the 1.35° core but no middle level at −5.1 % at 0.8°.
+    // Measured, worst ring of R, G, B: 9° −1.0 % at 0.7° (−4.2 % at 1.0° with the 1.35° core that
+    // it had before the near square took it, −4.8 % at 0.7° with a four-pixel ramp); 15° −3.9 % at
+    // 1.0°.
     let radii = [0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.4, 1.6];
-    assert_rings_match_the_direct_kernel(&sim, w, h, &radii, 0.05);
+    for (vfov, core_is_near, tolerance) in [(9.0, true, 0.02), (15.0, false, 0.05)] {
+        let (w, h) = (600usize, 600usize);
+        let sim = normalised_composite(512, w, h, vfov, 1);
+        let composite = sim.world.resource::<Composite>();
+        let r_near = eyeglare::glare::convolve::kernel_radius(512, composite.q);
+        assert_eq!(
+            composite.r == r_near,
+            core_is_near,
+            "{vfov}°: core {} against the near kernel's {r_near}",
+            composite.r
+        );
+        assert_rings_match_the_direct_kernel(&sim, w, h, &radii, tolerance);
+    }
 }
 
 #[test]

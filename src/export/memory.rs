@@ -55,25 +55,32 @@ pub fn estimate_bytes(
         let (fw, fh) = ((w + 2 * m) as u64, (h + 2 * m) as u64);
         bytes += fw * fh * 44 + (w * h) as u64 * 12;
         bytes += in_flight * (w * h) as u64 * 40;
+        let psf_dpp =
+            crate::psf::degrees_per_pixel(config.optics.reference_nm, config.aperture.width_mm);
         let r = crate::glare::composite::full_kernel_radius(
             config.aperture.grid as usize,
-            crate::psf::degrees_per_pixel(config.optics.reference_nm, config.aperture.width_mm),
+            psf_dpp,
             h.max(1),
             vfov_deg,
             config.glare.scale,
             config.optics.wide_scatter,
         )
         .max(m) as u64;
+        // The smallest the full kernel can be (the near PSF's reach; `glare::wide::core_plan`).
+        let q = psf_dpp * config.glare.scale
+            / crate::glare::composite::degrees_per_pixel(vfov_deg, h.max(1));
+        let k_near =
+            2 * crate::glare::convolve::kernel_radius(config.aperture.grid as usize, q) + 1;
         let (pw, ph) = (fw + 2 * r + 1, fh + 2 * r + 1);
         let k = 2 * r + 1;
         bytes += k * k * KERNEL_PIXEL_BYTES;
-        // The near kernel binned from the bands (`psf::BinnedPsf`, scaled mode, where it pays): its
-        // X, Y, Z sums (f64) and R, G, B planes, 36 B per kernel pixel, and a row of the PSF per
-        // kernel row.
+        // The near kernel binned from the bands (`psf::BinnedPsf`, scaled mode, where it pays for the
+        // full kernel, whose side lies between k_near and k): its X, Y, Z sums (f64) and R, G, B
+        // planes, 36 B per kernel pixel, and a row of the PSF per kernel row.
         let n = config.aperture.grid as u64;
         let scaled = config.optics.chromatic == crate::config::Chromatic::Scaled;
         let samples = config.optics.wavelengths.max(1) as usize;
-        if scaled && crate::spectral::binned::binning_pays(n as usize, k as usize, samples) {
+        if scaled && crate::spectral::binned::binning_pays(n as usize, k_near, samples) {
             bytes += k * k * 36 + k * n * 4;
         }
         bytes += 3 * 2 * (pw / 2 + 1) * ph * 8;

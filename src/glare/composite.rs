@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::config::{Brightness, GlareConfig};
 use crate::glare::convolve::{Convolver, KernelResampler, kernel_radius};
-use crate::glare::wide::{CORE_MIN_DEG, FrameGeometry, LevelPlan, WideLevels, level_factors};
+use crate::glare::wide::{CORE_MIN_DEG, FrameGeometry, LevelPlan, WideLevels, core_plan};
 use crate::psf::radial::taper;
 use crate::psf::wide::WideModel;
 use crate::util::colour::luminance;
@@ -48,8 +48,9 @@ pub struct Composite {
     pub image_deg_per_px: f64,
     /// Image pixels per PSF sample (PSF spacing × scale / image spacing).
     pub q: f64,
-    /// The full-resolution kernel's half-width (the near PSF's reach, and with a wide part at least
-    /// [`CORE_MIN_DEG`]); side 2r + 1.
+    /// The full-resolution kernel's half-width (the near PSF's reach, and with a wide part the core's,
+    /// [`core_plan`]: at least [`CORE_MIN_DEG`] unless the near square holds the core's ramp); side
+    /// 2r + 1.
     pub r: usize,
     /// Glare settings.
     pub glare: GlareConfig,
@@ -105,14 +106,17 @@ impl Composite {
             scale: glare.scale,
         };
         let r_near = kernel_radius(n, q);
-        let r = full_kernel_radius(
-            n,
-            psf_deg_per_px,
-            height,
-            vfov_deg,
-            glare.scale,
-            wide.is_some(),
-        );
+        // The levels' factors and the core (the full kernel's half-width): see `core_plan`.
+        let (factors, r) = match wide {
+            Some(model) => core_plan(
+                geometry,
+                image_deg_per_px,
+                LEVEL1_MAX_DEG,
+                r_near,
+                geometry.pixels(model.taper_deg.1),
+            ),
+            None => ((None, 1), r_near),
+        };
         let margin = if with_margin {
             r_near.min(glare.max_margin_px as usize)
         } else {
@@ -138,7 +142,7 @@ impl Composite {
             // square, its ramp from where the near field's taper ends (so that the taper's sharp
             // hand-over to the structures' patterns stays at full resolution).
             let plan = LevelPlan {
-                factors: level_factors(image_deg_per_px, glare.scale, LEVEL1_MAX_DEG),
+                factors,
                 core_px: r,
                 core_ramp_start_px: geometry.pixels(model.taper_deg.1),
             };
@@ -204,10 +208,11 @@ impl Composite {
     }
 }
 
-/// The full-resolution kernel's half-width, image pixels, for frames of `height` lines at `vfov_deg`
-/// and PSFs of side `n` sampled at `psf_deg_per_px`, at `glare.scale` `scale`: the near PSF's reach,
-/// and with a wide part at least [`CORE_MIN_DEG`], so that the wide part's core hands over where the
-/// middle level resolves the veil (see [`crate::glare::wide`]).
+/// An upper bound of the full-resolution kernel's half-width, image pixels, for frames of `height`
+/// lines at `vfov_deg` and PSFs of side `n` sampled at `psf_deg_per_px`, at `glare.scale` `scale`: the
+/// near PSF's reach, and with a wide part at least [`CORE_MIN_DEG`] (the composite's own,
+/// [`core_plan`], is the near reach where that square holds the core's ramp into a finer middle level;
+/// see [`crate::glare::wide`]). The memory estimate counts it.
 pub fn full_kernel_radius(
     n: usize,
     psf_deg_per_px: f64,

@@ -5,9 +5,11 @@
 //! would be as large as the frame; but it is smooth on the scale of its angle from the source, so it is
 //! split by a partition of unity into:
 //! - a core, at the image's own resolution in the full kernel's square (the near kernel's, widened to
-//!   at least [`CORE_MIN_DEG`]), added to the near kernel;
+//!   at least [`CORE_MIN_DEG`] where that square cannot hold the core's ramp: [`core_plan`]), added to
+//!   the near kernel;
 //! - a middle part out to [`MID_DEG`], on the middle level, a factor f_m coarser than the image
-//!   (pixels of at most [`MID_MAX_DEG`]; none where that is the image itself);
+//!   (pixels of at most [`MID_MAX_DEG`], finer at narrow fields where the core is the near kernel;
+//!   none where that is the image itself);
 //! - an inner part up to [`INNER_DEG`] (at least [`INNER_PX`] of its pixels), on level 1, a whole
 //!   multiple f₁ ≥ 2 f_m of the middle level (pixels of at most about 0.3°, what the halo ring needs);
 //! - an outer part over the whole frame, on level 2, [`OUTER_RATIO`] f₁ coarser.
@@ -61,12 +63,53 @@ pub const MID_MAX_DEG: f64 = 0.16;
 /// How far the middle level reaches, degrees (before `glare.scale`): its ramp into level 1 starts at
 /// 0.6 of this, where level 1's pixels (at most 0.32°) are a sixth of the angle.
 pub const MID_DEG: f64 = 3.0;
-/// The core reaches at least this far, degrees (before `glare.scale`): its ramp, from the end of the
-/// near field's taper (0.53° on the default grid) to 0.9 of this, then spans four of the middle
-/// level's pixels.
+/// The core reaches at least this far, degrees (before `glare.scale`), unless the near kernel's square
+/// holds its ramp into a finer middle level ([`core_plan`]): its ramp, from the end of the near field's
+/// taper (0.53° on the default grid) to 0.9 of this, then spans four of the middle level's pixels.
 pub const CORE_MIN_DEG: f64 = 1.35;
 /// The middle level's ramp into level 1 spans at least this many of level 1's pixels.
 pub const RAMP_INNER_PX: f64 = 4.0;
+/// The core's ramp into the middle level spans at least this many of the middle level's pixels where
+/// the near kernel's square holds it ([`core_plan`]; measured on a 600², 9° frame, worst ring of R, G,
+/// B against the direct kernel: −1.0 % with 6, −4.8 % with 4).
+pub const RAMP_CORE_PX: f64 = 6.0;
+
+/// The levels' factors and the core's half-width (image pixels) for an image of `deg_per_px` degrees a
+/// pixel at `glare.scale` `scale`, a near kernel of half-width `r_near` and the near field's taper
+/// ending `taper_end_px` from the centre. The core's ramp runs from the taper's end to 0.9 of the core
+/// and must span several of the middle level's pixels. Where the near kernel's own square holds
+/// [`RAMP_CORE_PX`] of them with a middle level at least twice the image (narrow fields: pixels of
+/// (0.9 r_near − taper end)/6, finer than [`MID_MAX_DEG`]), the core is the near kernel and the middle
+/// level is that fine; else the middle level's pixels are [`MID_MAX_DEG`] ([`level_factors`]) and the
+/// core reaches [`CORE_MIN_DEG`] (whose ramp spans about four of them). At the default 40° field
+/// (0.074° a pixel at 540 lines, 0.037° at 1080) and at 15° on 600 lines the near square holds less
+/// than two image pixels of such a ramp, so nothing changes there; at 9° on 600 lines the core is the
+/// near kernel's 57 pixels instead of 1.35°'s 90, with a middle level of 2 image pixels (0.03°), and at
+/// 3° on 720 lines 204 instead of 324 (a 409² full kernel instead of 649²), its middle level 9 image
+/// pixels (0.0375°).
+pub fn core_plan(
+    geometry: FrameGeometry,
+    deg_per_px: f64,
+    level1_max_deg: f64,
+    r_near: usize,
+    taper_end_px: f64,
+) -> ((Option<usize>, usize), usize) {
+    let scale = geometry.scale;
+    let (mid, f1) = level_factors(deg_per_px, scale, level1_max_deg);
+    let fit = ((0.9 * r_near as f64 - taper_end_px) / RAMP_CORE_PX).floor();
+    match mid {
+        Some(mid) if fit >= 2.0 && (fit as usize) < mid => {
+            let fine = fit as usize;
+            let ratio =
+                ((level1_max_deg * scale / (fine as f64 * deg_per_px)).floor() as usize).max(2);
+            ((Some(fine), fine * ratio), r_near)
+        }
+        _ => (
+            (mid, f1),
+            r_near.max(geometry.pixels(CORE_MIN_DEG).ceil() as usize),
+        ),
+    }
+}
 
 /// The factors of the levels for an image of `deg_per_px` degrees a pixel at `glare.scale` `scale`:
 /// the middle level's (None where it would be the image itself) and level 1's. Level 1 is a whole
