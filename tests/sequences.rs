@@ -677,3 +677,40 @@ fn a_light_switched_on_dazzles_then_fades_as_the_eye_adapts() {
     );
     let _ = std::fs::remove_dir_all(base);
 }
+
+#[test]
+fn without_psf_files_a_run_still_writes_the_glare_alone() {
+    // `glare.write_psf = false` drops the PSF files only: `glare.write_glare_only` still writes each
+    // frame's glare (until the fix it was dropped with the PSF files).
+    let base = temp("nopsf");
+    std::fs::create_dir_all(&base).unwrap();
+    let input = base.join("street.png");
+    photo_like(&input);
+    let config = base.join("nopsf.toml");
+    std::fs::write(
+        &config,
+        "[aperture]\ngrid = 128\n[glare]\nwrite_psf = false\nwrite_glare_only = true\n",
+    )
+    .unwrap();
+    let out = base.join("out");
+    let o = eyeglare()
+        .args([
+            "apply",
+            input.to_str().unwrap(),
+            "--vfov-deg",
+            "40",
+            "--frames",
+            "2",
+        ])
+        .args(["--config", config.to_str().unwrap()])
+        .args(["--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in 0..2 {
+        assert!(out.join(format!("frame_{f:04}.exr")).is_file(), "frame {f}");
+        assert!(out.join(format!("glare_{f:04}.exr")).is_file(), "glare {f}");
+    }
+    assert!(!out.join("psf").exists(), "PSF files were written");
+    let _ = std::fs::remove_dir_all(base);
+}

@@ -17,13 +17,14 @@ pub enum FrameFiles {
         wide: bool,
     },
     /// `render`, `apply`, `demo`: `frame_NNNN.exr`, `frame_NNNN.png` and, with `psf`, `psf/psf_NNNN.exr`
-    /// and (with `glare_only` too) `glare_NNNN.exr`.
+    /// and, with `glare_only`, `glare_NNNN.exr`.
     Glare {
         /// The output folder.
         out: PathBuf,
-        /// Whether the frames carry glare (then each frame's PSF is written).
+        /// Whether each frame's PSF is written (the frames carry glare and `glare.write_psf` is on).
         psf: bool,
-        /// Whether the glare alone is written too.
+        /// Whether the glare alone is written too (the frames carry glare and
+        /// `glare.write_glare_only` is on).
         glare_only: bool,
     },
 }
@@ -98,8 +99,7 @@ impl FrameFiles {
                 exr: out.join(format!("frame_{frame:04}.exr")),
                 png: out.join(format!("frame_{frame:04}.png")),
                 psf: psf.then(|| out.join("psf").join(format!("psf_{frame:04}.exr"))),
-                glare_only: (*psf && *glare_only)
-                    .then(|| out.join(format!("glare_{frame:04}.exr"))),
+                glare_only: glare_only.then(|| out.join(format!("glare_{frame:04}.exr"))),
                 aperture: None,
                 wide: None,
             },

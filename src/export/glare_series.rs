@@ -333,7 +333,7 @@ pub fn glare_series(
     let files = FrameFiles::Glare {
         out: out.to_path_buf(),
         psf: psf_files,
-        glare_only: run.config.glare.write_glare_only,
+        glare_only: !glare.no_glare && run.config.glare.write_glare_only,
     };
     let writer = FrameWriter {
         config: &run.config,
@@ -376,8 +376,8 @@ pub fn glare_series(
     }
     print_warnings(&run.sim);
     if !options.quiet {
-        let what = (glare.no_glare, psf_files);
-        print_summary(out, &paths, rows, (run.width, run.height), what);
+        let size = (run.width, run.height);
+        print_summary(out, &paths, rows, size, (glare.no_glare, psf_files));
     }
     Ok(())
 }
