@@ -41,8 +41,12 @@ fn spectral_binned(c: &mut Criterion) {
         let q = dpp / eyeglare::glare::composite::degrees_per_pixel(40.0, 1080);
         let r =
             eyeglare::glare::composite::full_kernel_radius(n as usize, dpp, 1080, 40.0, 1.0, true);
-        assert!(eyeglare::psf::BinnedPsf::insert(&mut sim.world, q, r));
-        eyeglare::psf::binned_kernel_only(&mut sim.world);
+        assert!(eyeglare::psf::binned::BinnedPsf::insert(
+            &mut sim.world,
+            q,
+            r
+        ));
+        eyeglare::psf::binned::binned_kernel_only(&mut sim.world);
         let mut schedule = Schedule::default();
         schedule.add_systems(integrate_spectrum);
         group.bench_with_input(BenchmarkId::new("32l_2t", n), &n, |b, _| {
@@ -69,8 +73,8 @@ fn kernel_paths(c: &mut Criterion) {
         // A pitch whose near PSF about fills the kernel (a 512² PSF reaches about 256.5 q pixels).
         let q = r as f64 / 260.0;
         let mut sim = support::eye(512, 32);
-        eyeglare::psf::BinnedPsf::insert_unchecked(&mut sim.world, q, r);
-        eyeglare::psf::binned_kernel_only(&mut sim.world);
+        eyeglare::psf::binned::BinnedPsf::insert_unchecked(&mut sim.world, q, r);
+        eyeglare::psf::binned::binned_kernel_only(&mut sim.world);
         let mut schedule = Schedule::default();
         schedule.add_systems(integrate_spectrum);
         group.bench_with_input(BenchmarkId::new("binned", k), &k, |b, _| {

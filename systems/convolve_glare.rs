@@ -22,7 +22,8 @@ use crate::glare::composite::{
     Composite, SourceFrame, brightness_gain, crop_and_restore, is_bright, normalise_kernels,
     split_bright,
 };
-use crate::psf::{BinnedPsf, Psf, WidePsf};
+use crate::psf::binned::BinnedPsf;
+use crate::psf::{Psf, WidePsf};
 
 /// Composites this frame's glare.
 pub fn convolve_glare(

@@ -28,7 +28,8 @@ use crate::psf::fft2::transpose_parallel;
 use rustfft::num_complex::Complex32;
 use std::ops::Range;
 
-use crate::psf::{BAND_BATCH, BandLane, BinnedPsf, Optics, Psf, PsfPlans, normalise_luminance};
+use crate::psf::binned::BinnedPsf;
+use crate::psf::{BAND_BATCH, BandLane, Optics, Psf, PsfPlans, normalise_luminance};
 use crate::spectral::lca::{Band, plan_bands};
 
 /// The colour PSF of this frame.

@@ -438,7 +438,7 @@ fn kernel_and_resampled(
     let resampled = std::array::from_fn(|c| unit(resample_psf(&psf.rgb[c], psf.n, q, r)));
     let binned = sim
         .world
-        .get_resource::<eyeglare::psf::BinnedPsf>()
+        .get_resource::<eyeglare::psf::binned::BinnedPsf>()
         .map(|b| std::array::from_fn(|c| unit(b.rgb[c].clone())));
     (binned, resampled)
 }
@@ -527,7 +527,7 @@ fn frames_without_the_psf_files_colour_psf_are_the_same_bits() {
             eyeglare::psf::insert_optics(&mut sim.world, &config, false).expect("optics");
             eyeglare::psf::colour_psf_only(&mut sim.world);
             if kernel_only {
-                eyeglare::psf::binned_kernel_only(&mut sim.world);
+                eyeglare::psf::binned::binned_kernel_only(&mut sim.world);
             }
             let composite =
                 Composite::for_world(&mut sim.world, 96, 64, 20.0, &config.glare, false);

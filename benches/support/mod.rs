@@ -98,7 +98,7 @@ pub fn frame_world_with(w: usize, h: usize, config: &Config) -> Simulation {
     // where no PSF file is written (`glare.write_psf = false`).
     eyeglare::psf::colour_psf_only(&mut sim.world);
     if !config.glare.write_psf {
-        eyeglare::psf::binned_kernel_only(&mut sim.world);
+        eyeglare::psf::binned::binned_kernel_only(&mut sim.world);
     }
     let mut image = HdrImage::new(w, h);
     for (i, p) in image.rgb.iter_mut().enumerate() {

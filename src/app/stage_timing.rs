@@ -105,7 +105,7 @@ pub fn time_stages(
     // The colour PSF as a glare run makes it: binned onto the kernel's grid, and N × N as well only
     // for the PSF files (`glare.write_psf`).
     if !config.glare.write_psf {
-        crate::psf::binned_kernel_only(&mut sim.world);
+        crate::psf::binned::binned_kernel_only(&mut sim.world);
     }
     let mut colour = system_schedule(integrate_spectrum);
     push(

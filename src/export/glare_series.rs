@@ -201,7 +201,7 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
         crate::psf::colour_psf_only(&mut sim.world);
         if !config.glare.write_psf {
             // Nothing reads the N × N colour PSF: the kernel is binned from the bands' PSFs.
-            crate::psf::binned_kernel_only(&mut sim.world);
+            crate::psf::binned::binned_kernel_only(&mut sim.world);
         }
         let composite = Composite::for_world(
             &mut sim.world,

@@ -32,8 +32,9 @@ use crate::glare::convolve::resample::{kernel_radius, resample_psf};
 use crate::glare::wide::{FrameGeometry, core_plan};
 use crate::io::atomic::write_atomic;
 use crate::io::exr::psf_exr_bytes;
+use crate::psf::binned::BinnedPsf;
 use crate::psf::radial::taper;
-use crate::psf::{BinnedPsf, Psf, WidePsf, insert_optics};
+use crate::psf::{Psf, WidePsf, insert_optics};
 use crate::schedule::Simulation;
 
 /// A camera's pixel pitch.

@@ -175,7 +175,7 @@ impl Composite {
     /// The composite stage for a world with optics (its PSF size, its wide part and the pupil's mean
     /// diameter as spawned, the adapted open eye of `glare.brightness = "retinal"`): frames of
     /// `width` × `height` at vertical field `vfov_deg`; see [`Composite::new`]. Inserts the
-    /// [`crate::psf::BinnedPsf`] of its kernel's grid (scaled mode), whose kernel the stage then reads.
+    /// [`crate::psf::binned::BinnedPsf`] of its kernel's grid (scaled mode), whose kernel the stage then reads.
     pub fn for_world(
         world: &mut World,
         width: usize,
@@ -203,7 +203,7 @@ impl Composite {
         );
         // The near kernel binned straight from the bands' PSFs (scaled mode), not resampled from the
         // N × N colour PSF.
-        crate::psf::BinnedPsf::insert(world, composite.q, composite.r);
+        crate::psf::binned::BinnedPsf::insert(world, composite.q, composite.r);
         composite
     }
 }

@@ -12,6 +12,7 @@
 //! Σ t² Δ² (mm²), so the hippus can also pulse brightness. The colour PSF's Y plane sums to 1.
 
 pub mod airy;
+pub mod binned;
 pub mod czt;
 pub mod fft2;
 pub mod gsf;
@@ -34,7 +35,6 @@ use crate::psf::fft2::Fft2;
 use crate::psf::gsf::Gsf;
 use crate::psf::scatterers::{RadiusBins, Scatterer, SortedDiscs};
 use crate::psf::wide::{Fill, Halo, WideFrame, WideModel};
-use crate::spectral::binned::BinnedChromatic;
 use crate::spectral::chromatic::ScaledChromatic;
 use crate::spectral::lca::{Band, band_tolerances, chromatic_defocus_d};
 use crate::spectral::spectrum::{
@@ -54,7 +54,7 @@ pub struct Psf {
     /// unless [`Optics::needs_mono`] says nothing reads it (then it keeps what it held).
     pub mono: Vec<f32>,
     /// Linear Rec. 709 RGB PSF, three N × N planes; its luminance sums to 1. Made every frame unless
-    /// [`Optics::rgb_wanted`] is off and a [`BinnedPsf`] takes the bands instead (then it keeps what it
+    /// [`Optics::rgb_wanted`] is off and a [`binned::BinnedPsf`] takes the bands instead (then it keeps what it
     /// held).
     pub rgb: [Vec<f32>; 3],
     /// Transmitted power of the aperture this frame, mm².
@@ -108,10 +108,10 @@ pub struct Optics {
     /// so those turn it off: one N × N FFT less per frame (1.0 ms of a 512² glare frame at 2 threads).
     /// Off, `Psf::mono` keeps what it held (zeros from the start).
     pub mono_wanted: bool,
-    /// Compute `Psf::rgb` every frame (default true). Where the world holds a [`BinnedPsf`] (the glare
+    /// Compute `Psf::rgb` every frame (default true). Where the world holds a [`binned::BinnedPsf`] (the glare
     /// stage's near kernel, binned from the bands' PSFs) and no PSF file is written, nothing reads the
     /// colour PSF on the N × N grid, so `render`, `apply` and `demo` without PSF files turn it off (see
-    /// [`binned_kernel_only`]). Off, `Psf::rgb` keeps what it held.
+    /// [`binned::binned_kernel_only`]). Off, `Psf::rgb` keeps what it held.
     pub rgb_wanted: bool,
     /// Per spectral sample, the chromatic eye's extra refractive error ΔD(λ) = R(λ) − R(λ₀), diopters
     /// (all zero with `optics.lca` off; see [`crate::spectral::lca`]).
@@ -336,70 +336,6 @@ pub fn insert_optics(world: &mut World, config: &Config, mono_only: bool) -> Res
 /// that read only the colour PSF.
 pub fn colour_psf_only(world: &mut World) {
     world.resource_mut::<Optics>().mono_wanted = false;
-}
-
-/// Turns off `Psf::rgb` where the world's [`BinnedPsf`] is all that reads the colour PSF (see
-/// [`Optics::rgb_wanted`]).
-pub fn binned_kernel_only(world: &mut World) {
-    world.resource_mut::<Optics>().rgb_wanted = false;
-}
-
-/// This frame's colour PSF binned onto an image's pixel grid (a resource; see
-/// [`crate::spectral::binned`]): the glare stage's near kernel, made by `integrate_spectrum` from the
-/// bands' PSFs in the scaled mode. The stage that inserts it reads it instead of resampling `Psf::rgb`.
-#[derive(Resource, Clone, Debug)]
-pub struct BinnedPsf {
-    /// The integrator for the kernel's grid.
-    pub integrator: BinnedChromatic,
-    /// The kernel's linear Rec. 709 planes, (2r + 1)² each, row-major, centred; its luminance sums to
-    /// 1 (all zero for a closed eye).
-    pub rgb: [Vec<f32>; 3],
-}
-
-impl BinnedPsf {
-    /// Whether the glare stage bins a kernel of side `k` in this world (with optics): in the scaled mode
-    /// (the exact mode's per-wavelength transforms are resampled from `Psf::rgb` instead), where binning
-    /// costs less than the N × N colour PSF's resampling ([`crate::spectral::binned::binning_pays`]:
-    /// kernels up to about 200 pixels across at 512²).
-    pub fn bins(world: &World, k: usize) -> bool {
-        let optics = world.resource::<Optics>();
-        let n = world.resource::<Psf>().n;
-        optics.chromatic == Chromatic::Scaled
-            && !optics.mono_only
-            && crate::spectral::binned::binning_pays(n, k, optics.samples.len())
-    }
-
-    /// Inserts the binned PSF for kernels of half-width `r` at `q` image pixels per reference PSF
-    /// sample into a world with optics where the glare stage bins such kernels ([`BinnedPsf::bins`]);
-    /// returns whether it did.
-    pub fn insert(world: &mut World, q: f64, r: usize) -> bool {
-        let bins = Self::bins(world, 2 * r + 1);
-        if bins {
-            Self::insert_unchecked(world, q, r);
-        }
-        bins
-    }
-
-    /// Inserts the binned PSF for kernels of half-width `r` at `q` image pixels per reference PSF
-    /// sample, whatever [`BinnedPsf::bins`] says (`eyeglare kernel` asks it for the composite's wider
-    /// square and bins its own).
-    pub fn insert_unchecked(world: &mut World, q: f64, r: usize) {
-        let optics = world.resource::<Optics>();
-        let n = world.resource::<Psf>().n;
-        let integrator = BinnedChromatic::new(
-            n,
-            q,
-            r,
-            optics.reference_nm,
-            &optics.samples,
-            optics.xyz_to_rgb,
-        );
-        let k = integrator.side();
-        world.insert_resource(Self {
-            integrator,
-            rgb: [vec![0.0; k * k], vec![0.0; k * k], vec![0.0; k * k]],
-        });
-    }
 }
 
 /// |F{field}|² with DC moved to (N/2, N/2), normalised to sum 1, written into `mono`. Rows of `work`
