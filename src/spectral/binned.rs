@@ -67,42 +67,53 @@ impl CellAxis {
     }
 }
 
-/// The share of cell `i` (of a grid of side `n`, cells `w` kernel pixels wide, centred on the kernel's
-/// pixel `r`) inside kernel pixel `a`.
-fn cell_share(n: usize, w: f64, r: usize, i: usize, a: usize) -> f64 {
+/// 1-D area-overlap weights: for each source sample (centred at n/2, width q in target pixels) the
+/// target pixels (centred at r, width 1) it overlaps, as (first target, weights). Weights sum to 1 per
+/// source sample. The resampler (`glare::convolve::resample`) takes them at q, the binned integrator
+/// at each wavelength's cell width q/s: the β of the module's docs.
+pub fn overlap_weights(n: usize, q: f64, r: usize) -> Vec<(usize, Vec<f32>)> {
     let c = (n / 2) as f64;
-    let (lo, hi) = (
-        (i as f64 - c - 0.5) * w + r as f64,
-        (i as f64 - c + 0.5) * w + r as f64,
-    );
-    let overlap = (hi.min(a as f64 + 0.5) - lo.max(a as f64 - 0.5)).max(0.0);
-    overlap / w
+    (0..n)
+        .map(|i| {
+            let (a, b) = (
+                (i as f64 - c - 0.5) * q + r as f64,
+                (i as f64 - c + 0.5) * q + r as f64,
+            );
+            // Target pixel j covers [j − ½, j + ½].
+            let j0 = (a + 0.5).floor().max(0.0) as usize;
+            let j1 = ((b + 0.5).ceil() as usize).min(2 * r + 1);
+            let w: Vec<f32> = (j0..j1.max(j0))
+                .map(|j| (((j as f64 + 0.5).min(b) - (j as f64 - 0.5).max(a)).max(0.0) / q) as f32)
+                .collect();
+            (j0, w)
+        })
+        .collect()
 }
 
 impl CellAxis {
     fn new(n: usize, q: f64, r: usize, sample: &SpectralSample, reference_nm: f64) -> Self {
         let scale = reference_nm / sample.nm;
         let footprint = AxisMap::new(n, scale, sample.xyz).footprint;
-        let (w, k, c) = (q / scale, 2 * r + 1, (n / 2) as f64);
-        let (mut spans, mut shares) = (Vec::with_capacity(k), Vec::new());
-        for a in 0..k {
-            // The cells whose interval [(i − c ∓ ½)·w + r] meets [a − ½, a + ½], within the footprint.
-            let from = ((a as f64 - 0.5 - r as f64) / w + c - 0.5).floor().max(0.0) as usize;
-            let to = (((a as f64 + 0.5 - r as f64) / w + c + 0.5).ceil().max(0.0) as usize).min(n);
-            let (first, last) = (from.max(footprint.0), to.min(footprint.1));
-            let at = shares.len();
-            let mut start = None;
-            for i in first..last {
-                let share = cell_share(n, w, r, i, a);
+        let k = 2 * r + 1;
+        // Cell i's shares of the pixels it overlaps (cells q/s pixels wide), inverted: per pixel the
+        // footprint's cells in increasing order, which are consecutive.
+        let mut cells: Vec<Vec<(usize, f32)>> = vec![Vec::new(); k];
+        let weights = overlap_weights(n, q / scale, r);
+        for (i, (first, shares)) in weights.iter().enumerate() {
+            if !(footprint.0..footprint.1).contains(&i) {
+                continue;
+            }
+            for (a, &share) in (*first..).zip(shares) {
                 if share > 0.0 {
-                    start.get_or_insert(i);
-                    shares.push(share as f32);
-                } else if start.is_some() {
-                    break;
+                    cells[a].push((i, share));
                 }
             }
-            let len = shares.len() - at;
-            spans.push((start.unwrap_or(0) as u32, at as u32, len as u32));
+        }
+        let (mut spans, mut shares) = (Vec::with_capacity(k), Vec::new());
+        for pixel in &cells {
+            let first = pixel.first().map_or(0, |&(i, _)| i);
+            spans.push((first as u32, shares.len() as u32, pixel.len() as u32));
+            shares.extend(pixel.iter().map(|&(_, share)| share));
         }
         Self {
             xyz: sample.xyz.to_array(),

@@ -4,27 +4,7 @@
 
 use rayon::prelude::*;
 
-/// 1-D area-overlap weights: for each source sample (centred at n/2, width q in target pixels) the
-/// target pixels (centred at r, width 1) it overlaps, as (first target, weights). Weights sum to 1 per
-/// source sample.
-pub fn overlap_weights(n: usize, q: f64, r: usize) -> Vec<(usize, Vec<f32>)> {
-    let c = (n / 2) as f64;
-    (0..n)
-        .map(|i| {
-            let (a, b) = (
-                (i as f64 - c - 0.5) * q + r as f64,
-                (i as f64 - c + 0.5) * q + r as f64,
-            );
-            // Target pixel j covers [j − ½, j + ½].
-            let j0 = (a + 0.5).floor().max(0.0) as usize;
-            let j1 = ((b + 0.5).ceil() as usize).min(2 * r + 1);
-            let w: Vec<f32> = (j0..j1.max(j0))
-                .map(|j| (((j as f64 + 0.5).min(b) - (j as f64 - 0.5).max(a)).max(0.0) / q) as f32)
-                .collect();
-            (j0, w)
-        })
-        .collect()
-}
+pub use crate::spectral::binned::overlap_weights;
 
 /// The half-width r (kernel side 2r + 1) a PSF of side `n` reaches at `q` image pixels per PSF sample.
 pub fn kernel_radius(n: usize, q: f64) -> usize {
