@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::Error;
+
 /// Which files a series writes per frame, under its output folder.
 #[derive(Clone, Debug)]
 pub enum FrameFiles {
@@ -74,6 +76,15 @@ impl FrameFiles {
         match self {
             FrameFiles::Psf { out, .. } | FrameFiles::Glare { out, .. } => out,
         }
+    }
+
+    /// Creates the folders below the output folder that the files go in (`psf/` for the PSF files).
+    pub fn create_folders(&self) -> Result<(), Error> {
+        if let FrameFiles::Glare { out, psf: true, .. } = self {
+            let dir = out.join("psf");
+            std::fs::create_dir_all(&dir).map_err(|source| Error::Write { path: dir, source })?;
+        }
+        Ok(())
     }
 
     /// The paths of frame `frame`'s files.

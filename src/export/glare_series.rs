@@ -199,10 +199,8 @@ fn set_up(config: &Config, source: FrameSource, glare: GlareOptions) -> Result<G
         }
         insert_optics(&mut sim.world, &config, false)?;
         crate::psf::colour_psf_only(&mut sim.world);
-        if !config.glare.write_psf {
-            // Nothing reads the N × N colour PSF: the kernel is binned from the bands' PSFs.
-            crate::psf::binned::binned_kernel_only(&mut sim.world);
-        }
+        // Without PSF files nothing reads the N × N colour PSF (the kernel is binned from the bands).
+        sim.world.resource_mut::<crate::psf::Optics>().rgb_wanted = config.glare.write_psf;
         let composite = Composite::for_world(
             &mut sim.world,
             width,
@@ -323,18 +321,12 @@ pub fn glare_series(
     };
     let _lock = prepare_output(out, options, &start)?;
     let psf_files = !glare.no_glare && run.config.glare.write_psf;
-    if psf_files {
-        let psf_dir = out.join("psf");
-        std::fs::create_dir_all(&psf_dir).map_err(|e| Error::Write {
-            path: psf_dir.clone(),
-            source: e,
-        })?;
-    }
     let files = FrameFiles::Glare {
         out: out.to_path_buf(),
         psf: psf_files,
         glare_only: !glare.no_glare && run.config.glare.write_glare_only,
     };
+    files.create_folders()?;
     let writer = FrameWriter {
         config: &run.config,
         angles: (run.vfov_deg, degrees_per_pixel(run.vfov_deg, run.height)),
